@@ -1,0 +1,133 @@
+"""The ``mukade`` command line: validate, simulate, run and list job files."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+import traceback
+from pathlib import Path
+
+from .job import Job
+from .loader import JobFileError, load_job
+from .run import default_output, execute, summary_table
+
+BUNDLED = Path(__file__).resolve().parent
+EXIT_INVALID = 2
+EXIT_FAILED = 1
+
+
+def bundled_jobs() -> list[Path]:
+    return sorted(p for p in BUNDLED.rglob("*.toml"))
+
+
+def resolve_job_path(text: str) -> Path:
+    """A job file path; a bundled job may also be named as in `mukade list` (paper/verification1)."""
+    path = Path(text)
+    if path.exists():
+        return path
+    name = text.removesuffix(".toml").removeprefix("jobs/")
+    candidate = BUNDLED / f"{name}.toml"
+    return candidate if candidate.exists() else path
+
+
+def _load(args) -> Job:
+    return load_job(resolve_job_path(args.file), args.set or [])
+
+
+def cmd_validate(args) -> int:
+    status = 0
+    for text in args.files:
+        try:
+            job = load_job(resolve_job_path(text), args.set or [])
+        except JobFileError as exc:
+            for line in exc.lines:
+                print(f"error: {line}", file=sys.stderr)
+            status = EXIT_INVALID
+            continue
+        print(f"ok: {text}: job '{job.name}', {len(job.models)} model(s), "
+              f"{job.job.duration:g} s at {job.job.fps} fps ({job.job.frames} frames)")
+    return status
+
+
+def cmd_simulate(args) -> int:
+    job = _load(args)
+    out_dir = Path(args.out) if args.out else default_output(job)
+    started = time.perf_counter()
+    result = execute(job, out_dir, command=sys.argv, overrides=args.set or [])
+    print(summary_table(result.metrics))
+    print(f"wrote {len(result.out.written)} files to {out_dir}/ in "
+          f"{time.perf_counter() - started:.2f} s")
+    return 0
+
+
+def cmd_list(args) -> int:
+    from .loader import read_toml
+    for path in bundled_jobs():
+        try:
+            title = read_toml(path).get("job", {}).get("title", "")
+        except JobFileError:
+            title = "(unreadable)"
+        rel = path.relative_to(BUNDLED).with_suffix("")
+        print(f"{str(rel):<28} {title}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="mukade", description="Centipede walking with body undulation: simulate a job "
+        "file's models and write trajectories, metrics and the thesis' distance tables.")
+    from importlib import metadata
+    try:
+        version = metadata.version("mukade")
+    except metadata.PackageNotFoundError:
+        version = "unknown"
+    parser.add_argument("--version", action="version", version=f"mukade {version}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    def job_command(name, help_text, func):
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        p.add_argument("file", metavar="FILE", help="job file (or a bundled job's name, "
+                       "e.g. paper/verification1)")
+        p.add_argument("--out", metavar="DIR", help="output folder (default output/<job name>/)")
+        p.add_argument("--set", action="append", metavar="KEY=VALUE",
+                       help="override a job setting, e.g. --set job.duration=2 or "
+                       "--set models[0].walk=0.5 (repeatable)")
+        p.set_defaults(func=func)
+        return p
+
+    p = sub.add_parser("validate", help="check job files and report every problem")
+    p.add_argument("files", nargs="+", metavar="FILE")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override, as for run")
+    p.set_defaults(func=cmd_validate)
+    job_command("simulate", "simulate a job: trajectory, metrics and distance tables only",
+                cmd_simulate)
+    job_command("run", "run the whole job", cmd_simulate)
+    p = sub.add_parser("list", help="list the bundled job files")
+    p.set_defaults(func=cmd_list)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except JobFileError as exc:
+        for line in exc.lines:
+            print(f"error: {line}", file=sys.stderr)
+        return EXIT_INVALID
+    except KeyboardInterrupt:
+        print("mukade: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # an internal error: a short message, the traceback in a log
+        with tempfile.NamedTemporaryFile("w", prefix="mukade-", suffix=".log",
+                                         delete=False) as log:
+            traceback.print_exc(file=log)
+        print(f"mukade: internal error: {type(exc).__name__}: {exc} "
+              f"(full traceback in {log.name})", file=sys.stderr)
+        return EXIT_FAILED
+
+
+if __name__ == "__main__":
+    sys.exit(main())

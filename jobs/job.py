@@ -1,0 +1,242 @@
+"""The job: every setting of a run, validated up front into one typed, frozen object.
+
+The key names, defaults, ranges and documentation of the job file format live here and only
+here (docs/jobs.md describes them; a test checks that it mentions every key).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields, replace
+from typing import Any
+
+from sim.model import Dimensions, GaitSettings, IKSettings, ModelSpec
+
+from .schema import Problems, join, keys_of, num, read_section, show, text, unknown_keys
+
+SAFE_NAME = r"[A-Za-z0-9][A-Za-z0-9._-]{0,63}"
+SAFE_NAME_WORDS = "a name of 1 to 64 letters, digits, '.', '_' or '-' that starts with a letter or digit"
+LABEL = r"[A-Za-z0-9][A-Za-z0-9 ._+-]{0,15}"
+
+#: limits that keep a job from exhausting memory or disk
+LIMITS = {"models": 16, "segments": 200, "frames": 100_000}
+
+
+@dataclass(frozen=True)
+class JobInfo:
+    name: str = text(pattern=SAFE_NAME, words=SAFE_NAME_WORDS,
+                     doc="names the output folder, output/<name>/")
+    title: str = text("", max_length=120, doc="a caption for tables and figures")
+    duration: float = num(10.0, lo=0, hi=3600, lo_open=True, unit="seconds",
+                          doc="length of the run")
+    fps: int = num(30, lo=1, hi=240, integer=True, doc="samples (frames) per second")
+
+    @property
+    def frames(self) -> int:
+        """Frames of the run: the half-open range [0, frames); the trajectory adds the end
+        state at t = duration as one more sample."""
+        return int(round(self.duration * self.fps))
+
+
+@dataclass(frozen=True)
+class Gait:
+    cycle_speed: float = num(2.0, lo=0, hi=50, lo_open=True, unit="1/s",
+                             doc="C in theta = C T pi (eq. 3.1); the period is 2 / C seconds")
+    undulation_max_deg: float = num(90.0, lo=0, hi=180, hi_open=True, unit="degrees",
+                                    doc="heading amplitude Phi1 at undulation weight 1")
+    swing_height: float = num(0.2, lo=0, hi=5, unit="m", doc="highest lift of a swinging foot")
+
+    def settings(self) -> GaitSettings:
+        return GaitSettings(cycle_speed=self.cycle_speed,
+                            undulation_max=math.radians(self.undulation_max_deg),
+                            swing_height=self.swing_height)
+
+
+_D = Dimensions()
+
+
+@dataclass(frozen=True)
+class Body:
+    segments: int = num(_D.segments, lo=1, hi=LIMITS["segments"], integer=True,
+                        doc="leg-bearing segments N, the head segment first")
+    segment_spacing: float = num(_D.segment_spacing, lo=0, hi=10, lo_open=True, unit="m",
+                                 doc="distance between neighbouring segment centres along the path")
+    segment_length: float = num(_D.segment_length, lo=0, hi=10, lo_open=True, unit="m",
+                                doc="length of a segment's body")
+    segment_width: float = num(_D.segment_width, lo=0, hi=10, lo_open=True, unit="m",
+                               doc="width of a segment's body")
+    hip_offset: float = num(_D.hip_offset, lo=0, hi=10, unit="m",
+                            doc="lateral distance from a segment's centre to each hip")
+    leg_reach: float = num(_D.leg_reach, lo=0, hi=10, lo_open=True, unit="m",
+                           doc="horizontal hip-to-foot distance, the thesis' leg length l")
+    body_height: float = num(_D.body_height, lo=0, hi=10, lo_open=True, unit="m",
+                             doc="height of the segment centres and hips")
+    coxa_length: float = num(_D.coxa_length, lo=0, hi=10, unit="m", doc="bone of L0 (yaw)")
+    femur_length: float = num(_D.femur_length, lo=0, hi=10, lo_open=True, unit="m",
+                              doc="bone of L1 (pitch)")
+    tibia_length: float = num(_D.tibia_length, lo=0, hi=10, lo_open=True, unit="m",
+                              doc="bone of L2 (pitch), ends at the foot tip")
+
+    def dimensions(self) -> Dimensions:
+        return Dimensions(**asdict(self))
+
+
+@dataclass(frozen=True)
+class IK:
+    iterations: int = num(64, lo=1, hi=10_000, integer=True, doc="most CCD sweeps per leg and sample")
+    tolerance: float = num(1e-6, lo=0, hi=0.1, lo_open=True, unit="m",
+                           doc="a leg is solved when its tip is this close to the target")
+
+
+@dataclass(frozen=True)
+class Lanes:
+    spacing: float = num(7.0, lo=0, hi=1000, lo_open=True, unit="m",
+                         doc="distance between neighbouring lanes (models side by side along x)")
+
+
+@dataclass(frozen=True)
+class ModelEntry:
+    label: str = text(pattern=LABEL, max_length=16,
+                      words="a label of 1 to 16 letters, digits, spaces or '._+-'",
+                      doc="shown on the lane and in the tables")
+    walk: float = num(lo=0, hi=1, doc="walk weight (leg sweep); alpha = walk")
+    undulation: float = num(lo=0, hi=1,
+                            doc="undulation weight; Phi1 = undulation * undulation_max_deg")
+    paper_distance: float = num(math.nan, lo=0, hi=1e6, unit="m",
+                                doc="the thesis' reported distance, shown beside ours")
+    gait: Gait | None = None
+    body: Body | None = None
+
+
+MODEL_TABLES = ("gait", "body")
+
+
+@dataclass(frozen=True)
+class Job:
+    job: JobInfo
+    gait: Gait
+    body: Body
+    ik: IK
+    lanes: Lanes
+    models: tuple[ModelEntry, ...]
+    source: str | None = None
+
+    @property
+    def name(self) -> str:
+        return self.job.name
+
+    def lane_x(self, index: int) -> float:
+        """Lane centres along x, the first model at the largest x: seen from above with the
+        travel direction pointing down the picture, the models read left to right A, B, C..."""
+        return ((len(self.models) - 1) / 2.0 - index) * self.lanes.spacing
+
+    def model_specs(self) -> list[ModelSpec]:
+        ik = IKSettings(iterations=self.ik.iterations, tolerance=self.ik.tolerance)
+        return [ModelSpec(label=m.label, walk=m.walk, undulation=m.undulation,
+                          lane_x=self.lane_x(i), gait=m.gait.settings(),
+                          dims=m.body.dimensions(), ik=ik)
+                for i, m in enumerate(self.models)]
+
+    def to_dict(self) -> dict[str, Any]:
+        """The resolved job (every default filled in, per-model settings merged)."""
+        def clean(value):
+            if isinstance(value, float) and math.isnan(value):
+                return None
+            if isinstance(value, dict):
+                return {k: clean(v) for k, v in value.items()}
+            if isinstance(value, (list, tuple)):
+                return [clean(v) for v in value]
+            return value
+        out = {f.name: asdict(getattr(self, f.name)) for f in fields(self)
+               if f.name not in ("models", "source")}
+        out["models"] = [asdict(m) for m in self.models]
+        return clean(out)
+
+
+SECTIONS = {"job": JobInfo, "gait": Gait, "body": Body, "ik": IK, "lanes": Lanes}
+TOP_LEVEL = tuple(SECTIONS) + ("models",)
+
+
+def validate(raw: dict, source: str | None = None) -> tuple[Job | None, Problems]:
+    """Validate a parsed job file. Returns (job, problems); job is None if there are any."""
+    problems = Problems()
+    unknown_keys(raw, TOP_LEVEL, "", problems)
+    if "job" not in raw:
+        problems.add("job", "required table is missing; expected [job] with at least a name")
+    sections = {key: read_section(cls, raw.get(key), key, problems)
+                if key in raw or key != "job" else None
+                for key, cls in SECTIONS.items()}
+    models = _read_models(raw.get("models"), sections, problems)
+    if problems:
+        return None, problems
+    job = Job(models=models, source=source, **sections)
+    _cross_checks(job, problems)
+    return (None if problems else job), problems
+
+
+def _read_models(items, sections, problems: Problems) -> tuple[ModelEntry, ...]:
+    if items is None:
+        problems.add("models", "required array of tables is missing; expected at least one "
+                     "[[models]] with label, walk and undulation")
+        return ()
+    if not isinstance(items, list) or not all(isinstance(m, dict) for m in items):
+        problems.add("models", f"{show(items)} is not an array of tables; expected [[models]] "
+                     "entries")
+        return ()
+    if not items:
+        problems.add("models", "no models; expected at least one [[models]] entry")
+        return ()
+    if len(items) > LIMITS["models"]:
+        problems.add("models", f"{len(items)} models is over the limit; expected at most "
+                     f"{LIMITS['models']}")
+    out = []
+    seen: dict[str, int] = {}
+    for i, item in enumerate(items):
+        path = join("models", i)
+        entry = read_section(ModelEntry, {k: v for k, v in item.items() if k not in MODEL_TABLES},
+                             path, problems, allow_extra=MODEL_TABLES)
+        merged = {}
+        for key, cls in (("gait", Gait), ("body", Body)):
+            base = sections.get(key)
+            if key in item:
+                merged[key] = (read_section(cls, item[key], join(path, key), problems, base=base)
+                               if base is not None else None)
+            else:
+                merged[key] = base
+        if entry is None or any(v is None for v in merged.values()):
+            continue
+        if entry.label in seen:
+            problems.add(join(path, "label"), f"{show(entry.label)} is already the label of "
+                         f"models[{seen[entry.label]}]; expected labels that differ")
+            continue
+        seen[entry.label] = i
+        out.append(replace(entry, **merged))
+    return tuple(out)
+
+
+def _cross_checks(job: Job, problems: Problems) -> None:
+    if job.job.frames > LIMITS["frames"]:
+        problems.add("job", f"duration {job.job.duration:g} s at {job.job.fps} fps is "
+                     f"{job.job.frames} frames, over the limit; expected at most "
+                     f"{LIMITS['frames']} frames")
+    if job.job.frames < 1:
+        problems.add("job.duration", f"{job.job.duration:g} s at {job.job.fps} fps is less than "
+                     "one frame; expected at least 1 / fps seconds")
+    reported = set()
+    for i, m in enumerate(job.models):
+        why = m.body.dimensions().reach_problem(m.gait.swing_height)
+        # a problem of the job-wide [body] is reported once, at "body"
+        shared = m.body == job.body and m.gait == job.gait
+        where = "body" if shared else join(join("models", i), "body")
+        if why and where not in reported:
+            reported.add(where)
+            problems.add(where, f"the legs cannot stand: {why}; expected longer femur and "
+                         "tibia, a lower body or a shorter reach")
+
+
+def section_keys() -> dict[str, list[str]]:
+    """Every key of the format, by table (for documentation checks)."""
+    out = {name: list(keys_of(cls)) for name, cls in SECTIONS.items()}
+    out["models"] = list(keys_of(ModelEntry)) + list(MODEL_TABLES)
+    return out
+

@@ -1,0 +1,141 @@
+"""From a job file (and ``--set`` overrides) to a validated :class:`~jobs.job.Job`.
+
+Every way the input can be wrong ends in one :class:`JobFileError` that lists each problem on a
+line of its own: the file, the key path, the bad value and what is expected.
+"""
+
+from __future__ import annotations
+
+import re
+import tomllib
+from pathlib import Path
+from typing import Any, Sequence
+
+from .job import Job, validate
+from .schema import join
+
+
+class JobFileError(Exception):
+    """The job (file or overrides) is not valid; ``lines`` says why, one problem a line."""
+
+    def __init__(self, lines: Sequence[str]):
+        self.lines = list(lines)
+        super().__init__("\n".join(self.lines))
+
+
+_PART = re.compile(r"([A-Za-z_][A-Za-z0-9_-]*)((?:\[\d+\])*)")
+
+
+def parse_key_path(text: str) -> list[str | int] | None:
+    """``models[0].walk`` or ``models.0.walk`` -> ['models', 0, 'walk']; None if malformed."""
+    tokens: list[str | int] = []
+    for part in text.split("."):
+        if part.isdigit() and tokens:
+            tokens.append(int(part))
+            continue
+        match = _PART.fullmatch(part)
+        if not match:
+            return None
+        tokens.append(match.group(1))
+        tokens.extend(int(i) for i in re.findall(r"\d+", match.group(2)))
+    return tokens or None
+
+
+def show_path(tokens: Sequence[str | int]) -> str:
+    path = ""
+    for t in tokens:
+        path = join(path, t)
+    return path
+
+
+def parse_value(text: str) -> Any:
+    """A ``--set`` value: any TOML value (2, 0.5, true, "x", [5, 10]), else the bare text."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def apply_overrides(raw: dict, overrides: Sequence[str]) -> tuple[list[str], list[str]]:
+    """Apply ``key.path=value`` overrides to ``raw`` in place.
+
+    Returns (problems, the key paths set)."""
+    problems, paths = [], []
+    for item in overrides:
+        key, sep, value = item.partition("=")
+        tokens = parse_key_path(key.strip())
+        if not sep or tokens is None:
+            problems.append(f"--set {item!r}: expected key.path=value, e.g. job.duration=2 or "
+                            "models[0].walk=0.5")
+            continue
+        node: Any = raw
+        ok = True
+        for depth, token in enumerate(tokens[:-1]):
+            here = show_path(tokens[:depth + 1])
+            nxt = tokens[depth + 1]
+            if isinstance(token, int):
+                if not isinstance(node, list) or token >= len(node):
+                    size = len(node) if isinstance(node, list) else 0
+                    problems.append(f"--set {item!r}: there is no {here} (the job has {size}); "
+                                    f"expected an index below {size}")
+                    ok = False
+                    break
+                node = node[token]
+            else:
+                if not isinstance(node, dict):
+                    problems.append(f"--set {item!r}: {show_path(tokens[:depth])} is not a "
+                                    "table")
+                    ok = False
+                    break
+                node = node.setdefault(token, [] if isinstance(nxt, int) else {})
+        if not ok:
+            continue
+        last = tokens[-1]
+        if isinstance(last, int):
+            if not isinstance(node, list) or last >= len(node):
+                problems.append(f"--set {item!r}: there is no {show_path(tokens)}")
+                continue
+        elif not isinstance(node, dict):
+            problems.append(f"--set {item!r}: {show_path(tokens[:-1])} is not a table")
+            continue
+        node[last] = parse_value(value.strip())
+        paths.append(show_path(tokens))
+    return problems, paths
+
+
+def read_toml(path: Path) -> dict:
+    """Parse a job file; JobFileError (one line) if it cannot be read, decoded or parsed."""
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise JobFileError([f"{path}: no such file; expected a TOML job file "
+                            "(see `mukade list` for the bundled ones)"]) from None
+    except IsADirectoryError:
+        raise JobFileError([f"{path}: is a folder; expected a TOML job file"]) from None
+    except OSError as exc:
+        raise JobFileError([f"{path}: cannot be read ({exc.strerror})"]) from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise JobFileError([f"{path}: not UTF-8 text (byte 0x{data[exc.start]:02x} at offset "
+                            f"{exc.start}); expected a UTF-8 TOML file"]) from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise JobFileError([f"{path}: not valid TOML: {exc}"]) from None
+
+
+def load_job(path: str | Path, overrides: Sequence[str] = ()) -> Job:
+    """Read, override and validate a job file; raises JobFileError listing every problem."""
+    path = Path(path)
+    raw = read_toml(path)
+    bad, paths = apply_overrides(raw, overrides)
+    job, problems = validate(raw, source=str(path))
+    lines = [f"{path}: {line}" for line in bad]
+    for p in problems.items:
+        note = " (set with --set)" if any(p.path == q or p.path.startswith(q + ".")
+                                          or p.path.startswith(q + "[") for q in paths) else ""
+        lines.append(f"{path}: {p}{note}")
+    if lines:
+        raise JobFileError(lines)
+    return job

@@ -1,0 +1,148 @@
+"""Writing a run's files: atomically, and with a record of what was written.
+
+Every file is written under a temporary name in its folder and renamed when complete, so a file
+with its final name is always whole, and an interrupted run leaves what was there before.
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import io
+import json
+import math
+import os
+import subprocess
+import sys
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+PACKAGES = ("mukade", "numpy", "mitsuba", "drjit", "trimesh", "OpenImageIO", "imageio-ffmpeg")
+
+
+def atomic_write(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` via a temporary file in the same folder and a rename."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        with open(tmp, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def _json_safe(value: Any) -> Any:
+    """NaN and infinities are not JSON: they become null."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(v) for v in value]
+    return value
+
+
+def to_json(value: Any) -> bytes:
+    return (json.dumps(_json_safe(value), indent=2, allow_nan=False) + "\n").encode()
+
+
+class OutputDir:
+    """A run's output folder; remembers every file written, for the manifest."""
+
+    def __init__(self, root: Path):
+        self.root = Path(root)
+        self.written: list[dict] = []
+
+    def prepare(self) -> None:
+        self.root.mkdir(parents=True, exist_ok=True)
+
+    def path(self, name: str) -> Path:
+        return self.root / name
+
+    def write_bytes(self, name: str, data: bytes) -> Path:
+        target = self.path(name)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write(target, data)
+        self.record(name, data)
+        return target
+
+    def record(self, name: str, data: bytes | None = None) -> None:
+        """Note a file for the manifest (reading it back if ``data`` is not given)."""
+        if data is None:
+            data = self.path(name).read_bytes()
+        self.written = [w for w in self.written if w["path"] != name]
+        self.written.append({"path": name, "bytes": len(data),
+                             "sha256": hashlib.sha256(data).hexdigest()})
+
+    def write_text(self, name: str, text: str) -> Path:
+        return self.write_bytes(name, text.encode("utf-8"))
+
+    def write_json(self, name: str, value: Any) -> Path:
+        return self.write_bytes(name, to_json(value))
+
+
+def package_versions() -> dict[str, str | None]:
+    out = {"python": sys.version.split()[0]}
+    for name in PACKAGES:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = None
+    return out
+
+
+def git_commit() -> dict[str, Any] | None:
+    """The commit of the source tree this package runs from, if it is a git checkout."""
+    top = Path(__file__).resolve().parent.parent
+    if not (top / ".git").exists():
+        return None
+    try:
+        head = subprocess.run(["git", "-C", str(top), "rev-parse", "HEAD"], capture_output=True,
+                              text=True, timeout=5)
+        dirty = subprocess.run(["git", "-C", str(top), "status", "--porcelain",
+                                "--untracked-files=no"], capture_output=True, text=True,
+                               timeout=5)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    if head.returncode != 0:
+        return None
+    return {"commit": head.stdout.strip(), "dirty": bool(dirty.stdout.strip())}
+
+
+def fmt(value: float, digits: int = 3) -> str:
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return ""
+    return f"{value:.{digits}f}"
+
+
+def distances_csv(metrics: dict, paper: dict[str, float]) -> str:
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(["label", "walk", "undulation", "distance_m", "mean_speed_m_s",
+                     "paper_distance_m"])
+    for row in metrics["models"]:
+        writer.writerow([row["label"], f"{row['walk']:g}", f"{row['undulation']:g}",
+                         fmt(row["distance_m"]), fmt(row["mean_speed_m_s"]),
+                         fmt(paper.get(row["label"], math.nan))])
+    return buf.getvalue()
+
+
+def distances_markdown(metrics: dict, paper: dict[str, float], title: str) -> str:
+    """A table in the style of the thesis' table 4.3: one column per model."""
+    rows = metrics["models"]
+    head = "| model | " + " | ".join(r["label"] for r in rows) + " |"
+    rule = "|---|" + "---|" * len(rows)
+    lines = [f"**{title}** (after {metrics['duration_s']:g} s)", "", head, rule,
+             "| walk | " + " | ".join(f"{r['walk']:g}" for r in rows) + " |",
+             "| undulation | " + " | ".join(f"{r['undulation']:g}" for r in rows) + " |",
+             "| distance (m) | " + " | ".join(fmt(r["distance_m"]) for r in rows) + " |"]
+    if any(not math.isnan(paper.get(r["label"], math.nan)) for r in rows):
+        lines.append("| thesis (m) | " + " | ".join(fmt(paper.get(r["label"], math.nan))
+                                                    for r in rows) + " |")
+    lines += ["", f"Fastest: {metrics['fastest']}.", ""]
+    return "\n".join(lines)

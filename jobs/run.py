@@ -1,0 +1,94 @@
+"""Running a validated job: simulate, measure, and write the run's files."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+
+from sim.metrics import run_metrics
+from sim.simulate import sample_times, simulate
+from sim.trajectory import Trajectory
+
+from .job import Job
+from .outputs import (OutputDir, distances_csv, distances_markdown, fmt, git_commit,
+                      package_versions)
+
+OUTPUT_ROOT = Path("output")
+
+
+def default_output(job: Job) -> Path:
+    return OUTPUT_ROOT / job.name
+
+
+@dataclass
+class RunResult:
+    out: OutputDir
+    trajectory: Trajectory
+    metrics: dict
+    timings: dict = field(default_factory=dict)
+
+
+def _now() -> str:
+    return datetime.now(timezone.utc).isoformat(timespec="seconds")
+
+
+def simulate_job(job: Job) -> Trajectory:
+    return simulate(job.model_specs(), sample_times(job.job.duration, job.job.fps), job.job.fps)
+
+
+def execute(job: Job, out_dir: Path, *, command: list[str] | None = None,
+            overrides: list[str] | None = None) -> RunResult:
+    """Simulate ``job`` and write its files into ``out_dir``; the manifest is written last."""
+    started = _now()
+    clock = time.perf_counter()
+    out = OutputDir(out_dir)
+    out.prepare()
+
+    t0 = time.perf_counter()
+    traj = simulate_job(job)
+    metrics = run_metrics(traj)
+    timings = {"simulate_s": time.perf_counter() - t0}
+    paper = {m.label: m.paper_distance for m in job.models if not math.isnan(m.paper_distance)}
+    metrics["job"] = job.name
+    for row in metrics["models"]:
+        row["paper_distance_m"] = paper.get(row["label"])
+
+    out.write_bytes("trajectory.npz", traj.to_bytes())
+    out.write_json("metrics.json", metrics)
+    out.write_text("distances.csv", distances_csv(metrics, paper))
+    out.write_text("distances.md", distances_markdown(metrics, paper, job.job.title or job.name))
+
+    result = RunResult(out=out, trajectory=traj, metrics=metrics, timings=timings)
+    timings["total_s"] = time.perf_counter() - clock
+    out.write_json("manifest.json", {
+        "mukade": package_versions().get("mukade"),
+        "command": command,
+        "job_file": job.source,
+        "overrides": list(overrides or []),
+        "job": job.to_dict(),
+        "versions": package_versions(),
+        "git": git_commit(),
+        "started": started,
+        "finished": _now(),
+        "timings": timings,
+        "outputs": list(out.written),
+    })
+    return result
+
+
+def summary_table(metrics: dict) -> str:
+    """The distances and the health checks of a run, for the terminal."""
+    head = (f"{'model':<8}{'walk':>6}{'undul.':>8}{'distance m':>12}{'speed m/s':>11}"
+            f"{'slip m':>10}{'spacing':>15}{'IK miss m':>11}")
+    lines = [head]
+    for r in metrics["models"]:
+        spacing = f"{r['spacing_ratio_min']:.3f}-{r['spacing_ratio_max']:.3f}"
+        lines.append(f"{r['label']:<8}{r['walk']:>6g}{r['undulation']:>8g}"
+                     f"{fmt(r['distance_m'], 2):>12}{fmt(r['mean_speed_m_s'], 2):>11}"
+                     f"{r['max_stance_slip_m']:>10.1e}{spacing:>15}"
+                     f"{r['ik_residual_max_m']:>11.1e}")
+    lines.append(f"fastest: {metrics['fastest']}")
+    return "\n".join(lines)

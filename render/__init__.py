@@ -1,0 +1,1 @@
+"""Vertex arrays -> images (Mitsuba); images -> composites, stills and video (OIIO, ffmpeg)."""

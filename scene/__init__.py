@@ -1,0 +1,1 @@
+"""Trajectory + frame index -> vertex arrays of every part (trimesh templates, numpy posing)."""

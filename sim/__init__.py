@@ -1,0 +1,1 @@
+"""The kinematic centipede simulator: job models -> Trajectory. Imports numpy only."""

@@ -1,0 +1,97 @@
+"""The gait cycle: phase value, stance intervals, leg yaw and heading (thesis eq. 3.1-3.5).
+
+Everything here is a pure function of the phase angle ``theta``; time enters only through
+:meth:`SineGait.theta`. A different gait (for example one whose period depends on speed) is a
+different class with the same methods.
+
+Conventions
+-----------
+Sides are indexed 0 = left, 1 = right. ``P`` is always the phase value of the *right* leg; the
+left leg runs 180 degrees apart, i.e. its phase value is ``-P``.
+
+A cycle is cut into stance intervals ``k`` (integers, negative ones included):
+interval ``k`` covers ``theta`` in ``[-pi/2 + k pi, pi/2 + k pi)``. The right leg is in stance
+while ``P = sin(theta)`` decreases (odd ``k``), the left one while it increases (even ``k``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+LEFT = 0
+RIGHT = 1
+SIDE_SIGN = np.array([-1.0, 1.0])  # lateral sign of each side in the segment frame (x to the right)
+
+
+def phase_value(theta: np.ndarray) -> np.ndarray:
+    """P = sin(theta), eq. 3.1."""
+    return np.sin(theta)
+
+
+def interval_index(theta: np.ndarray) -> np.ndarray:
+    """Index ``k`` of the stance interval that contains ``theta`` (int64, same shape)."""
+    return np.floor((np.asarray(theta) + 0.5 * np.pi) / np.pi).astype(np.int64)
+
+
+def interval_start(k: np.ndarray) -> np.ndarray:
+    """Phase angle at which stance interval ``k`` begins (a stance switch)."""
+    return -0.5 * np.pi + np.asarray(k, dtype=np.float64) * np.pi
+
+
+def stance_side(k: np.ndarray) -> np.ndarray:
+    """Side in stance during interval ``k``: LEFT for even ``k``, RIGHT for odd ``k``."""
+    return np.where(np.asarray(k) % 2 == 0, LEFT, RIGHT)
+
+
+def leg_direction(P: np.ndarray, alpha: float) -> np.ndarray:
+    """Unit L0 direction of the right leg in the segment frame, eq. 3.2-3.3 divided by l.
+
+    P : (...)  phase value of the right leg
+    returns : (..., 2)  (x to the segment's right, y forward); the left leg's direction is the
+    negative of this (eq. 3.4).
+    """
+    ap = alpha * np.asarray(P, dtype=np.float64)
+    v = np.empty(ap.shape + (2,))
+    v[..., 0] = 1.0 - np.abs(ap)
+    v[..., 1] = ap
+    v /= np.hypot(v[..., 0], v[..., 1])[..., None]
+    return v
+
+
+def heading_angle(P: np.ndarray, phi1: float) -> np.ndarray:
+    """Undulation angle Phi0 = P * Phi1 (eq. 3.5), radians, counter-clockwise seen from above."""
+    return np.asarray(P, dtype=np.float64) * phi1
+
+
+@dataclass(frozen=True)
+class SineGait:
+    """The thesis' sinusoidal gait: theta = C T pi, P = sin(theta).
+
+    cycle_speed : C, so the period is 2 / C seconds and each stance interval lasts 1 / C s.
+    alpha : stride parameter in [0, 1] (how far the legs sweep).
+    phi1 : undulation amplitude Phi1 in radians.
+    """
+
+    cycle_speed: float
+    alpha: float
+    phi1: float
+
+    @property
+    def period(self) -> float:
+        return 2.0 / self.cycle_speed
+
+    def theta(self, t: np.ndarray) -> np.ndarray:
+        return self.cycle_speed * np.pi * np.asarray(t, dtype=np.float64)
+
+    def heading(self, theta: np.ndarray) -> np.ndarray:
+        return heading_angle(phase_value(theta), self.phi1)
+
+    def leg_directions(self, theta: np.ndarray) -> np.ndarray:
+        """(..., 2 sides, 2) unit L0 directions of both legs in the segment frame."""
+        right = leg_direction(phase_value(theta), self.alpha)
+        both = np.empty(right.shape[:-1] + (2, 2))
+        both[..., 0, :] = -right
+        both[..., 1, :] = right
+        return both

@@ -1,0 +1,93 @@
+"""What the simulator needs to know about one centipede model: plain numbers, no job file.
+
+``jobs/`` turns a validated job into these; the simulator never sees TOML.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .gait import SineGait
+
+
+@dataclass(frozen=True)
+class Dimensions:
+    """Body and leg dimensions of one model, metres.
+
+    segments : number of leg-bearing segments N (the head segment is segment 0).
+    segment_spacing : arc length along the head's path between consecutive segment centres.
+    segment_length, segment_width : size of a segment's body (used for meshes).
+    hip_offset : lateral distance from a segment's centre to each leg root (hip).
+    leg_reach : horizontal distance from hip to foot tip, the thesis' leg length l (eq. 3.3).
+    body_height : height of segment centres and hips above the ground.
+    coxa_length, femur_length, tibia_length : bones of L0, L1, L2 from the hip outwards.
+    """
+
+    segments: int = 21
+    segment_spacing: float = 0.5
+    segment_length: float = 0.46
+    segment_width: float = 0.8
+    hip_offset: float = 0.45
+    leg_reach: float = 1.0
+    body_height: float = 0.3
+    coxa_length: float = 0.2
+    femur_length: float = 0.5
+    tibia_length: float = 0.55
+
+    def reach_problem(self, swing_height: float) -> str | None:
+        """Why the legs cannot reach the ground or their swing height, or None if they can."""
+        horizontal = self.leg_reach - self.coxa_length
+        if horizontal <= 0:
+            return (f"leg_reach {self.leg_reach:g} must exceed coxa_length {self.coxa_length:g}")
+        longest = self.femur_length + self.tibia_length
+        shortest = abs(self.femur_length - self.tibia_length)
+        need_ground = math.hypot(horizontal, self.body_height)
+        if need_ground > longest:
+            return (f"femur_length + tibia_length = {longest:g} cannot reach the ground "
+                    f"{need_ground:.3f} m away (leg_reach {self.leg_reach:g}, "
+                    f"coxa_length {self.coxa_length:g}, body_height {self.body_height:g})")
+        need_lift = math.hypot(horizontal, self.body_height - swing_height)
+        if need_lift < shortest:
+            return (f"|femur_length - tibia_length| = {shortest:g} cannot fold to the swing "
+                    f"height point {need_lift:.3f} m away")
+        return None
+
+
+@dataclass(frozen=True)
+class GaitSettings:
+    """cycle_speed : C of eq. 3.1 (period 2 / C s).
+    undulation_max : heading amplitude Phi1 at undulation weight 1, radians.
+    swing_height : highest lift of a swinging foot, metres.
+    """
+
+    cycle_speed: float = 2.0
+    undulation_max: float = math.pi / 2
+    swing_height: float = 0.2
+
+
+@dataclass(frozen=True)
+class IKSettings:
+    iterations: int = 64
+    tolerance: float = 1e-6
+
+
+@dataclass(frozen=True)
+class ModelSpec:
+    """One model: its label, the thesis' two weights, and how it is built and driven.
+
+    The weights map to the gait as alpha = walk and Phi1 = undulation * undulation_max
+    (docs/method.md explains why).
+    """
+
+    label: str
+    walk: float
+    undulation: float
+    lane_x: float = 0.0
+    gait: GaitSettings = GaitSettings()
+    dims: Dimensions = Dimensions()
+    ik: IKSettings = IKSettings()
+
+    def gait_law(self) -> SineGait:
+        return SineGait(cycle_speed=self.gait.cycle_speed, alpha=self.walk,
+                        phi1=self.undulation * self.gait.undulation_max)

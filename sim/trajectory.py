@@ -1,0 +1,95 @@
+"""The simulator's output: numpy arrays of every model, sample, segment and leg.
+
+Shapes use M models, F samples, N segments (the largest model's; smaller models are padded with
+NaN, False, or -1), 2 sides (0 left, 1 right), and K footholds. World frame: z up, travel along
++y, lanes along x; metres and radians.
+"""
+
+from __future__ import annotations
+
+import io
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+import numpy as np
+
+#: per-model dimensions stored beside the arrays (each an (M,) array of that name)
+DIMENSION_KEYS = ("segments", "segment_spacing", "segment_length", "segment_width", "hip_offset",
+                  "leg_reach", "body_height", "coxa_length", "femur_length", "tibia_length")
+
+
+@dataclass
+class Trajectory:
+    """time : (F,) seconds, sample ``f`` at ``f / fps``.
+    labels : (M,) str; walk, undulation : (M,) the thesis' weights; cycle_speed : (M,) C;
+    lane_x : (M,) lane centre.
+    body_position : (M, F, N, 3) segment centres; body_forward : (M, F, N, 3) unit direction.
+    phase : (M, F, N) head phase angle each segment re-lives (its P is sin(phase)).
+    foot_position : (M, F, N, 2, 3) foot tips reached by the legs.
+    foot_stance : (M, F, N, 2) bool, foot on the ground.
+    foothold_id : (M, F, N, 2) index into ``footholds`` of the stance foot's foothold, -1 in swing.
+    footholds : (M, K, 3) every foothold the head chose that some segment stands on in the run.
+    joint_angles : (M, F, N, 2, 3) L0, L1, L2 (conventions in sim/legs.py).
+    ik_residual : (M, F, N, 2) distance from foot tip to its target.
+    dims : per-model dimensions, {name: (M,)} for ``DIMENSION_KEYS``.
+    """
+
+    time: np.ndarray
+    fps: float
+    labels: np.ndarray
+    walk: np.ndarray
+    undulation: np.ndarray
+    cycle_speed: np.ndarray
+    lane_x: np.ndarray
+    body_position: np.ndarray
+    body_forward: np.ndarray
+    phase: np.ndarray
+    foot_position: np.ndarray
+    foot_stance: np.ndarray
+    foothold_id: np.ndarray
+    footholds: np.ndarray
+    joint_angles: np.ndarray
+    ik_residual: np.ndarray
+    dims: dict
+
+    @property
+    def models(self) -> int:
+        return len(self.labels)
+
+    @property
+    def samples(self) -> int:
+        return len(self.time)
+
+    @property
+    def segment_spacing(self) -> np.ndarray:
+        return self.dims["segment_spacing"]
+
+    @property
+    def leg_reach(self) -> np.ndarray:
+        return self.dims["leg_reach"]
+
+    def segments(self, m: int) -> int:
+        return int(self.dims["segments"][m])
+
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        out = {}
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name == "dims":
+                out.update({k: np.asarray(v) for k, v in value.items()})
+            else:
+                out[f.name] = np.asarray(value)
+        return out
+
+    def to_bytes(self) -> bytes:
+        buf = io.BytesIO()
+        np.savez(buf, **self.to_arrays())
+        return buf.getvalue()
+
+    @classmethod
+    def load(cls, path: str | Path) -> "Trajectory":
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {k: data[k] for k in data.files}
+        dims = {k: arrays.pop(k) for k in DIMENSION_KEYS}
+        arrays["fps"] = float(arrays["fps"])
+        return cls(dims=dims, **arrays)

@@ -1,0 +1,179 @@
+"""Job files: the validator on good and bad files, --set, and the command line."""
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from jobs.cli import bundled_jobs, main
+from jobs.job import section_keys
+from jobs.loader import JobFileError, load_job, parse_key_path
+
+from conftest import DATA, ROOT
+
+BAD = DATA / "bad_jobs"
+EXPECTED = json.loads((BAD / "expected.json").read_text())
+GOOD = """
+[job]
+name = "tiny"
+title = "a tiny job"
+duration = 1.0
+fps = 10
+
+[body]
+segments = 6
+
+[[models]]
+label = "A"
+walk = 1.0
+undulation = 0.0
+
+[[models]]
+label = "D"
+walk = 0.0
+undulation = 1.0
+paper_distance = 12.5
+[models.gait]
+cycle_speed = 1.0
+[models.body]
+segments = 4
+"""
+
+
+@pytest.fixture
+def good_file(tmp_path):
+    path = tmp_path / "tiny.toml"
+    path.write_text(GOOD)
+    return path
+
+
+def test_every_bad_file_has_an_expectation():
+    files = {p.name for p in BAD.glob("*.toml")}
+    assert files == set(EXPECTED)
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_bad_job_files(name, tmp_path, capsys):
+    out = tmp_path / "out"
+    code = main(["run", str(BAD / name), "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert EXPECTED[name] in err, err
+    assert "Traceback" not in err
+    assert all(line.startswith("error: ") for line in err.splitlines())
+    assert not out.exists()                                    # nothing written
+
+
+def test_every_problem_is_reported_at_once(tmp_path):
+    path = tmp_path / "many.toml"
+    path.write_text('[job]\nname = "x"\nfps = 0\nduration = -1\n[gait]\nswing = 1\n'
+                    '[[models]]\nlabel = "A"\nwalk = 2\n')
+    with pytest.raises(JobFileError) as info:
+        load_job(path)
+    text = "\n".join(info.value.lines)
+    for fragment in ("job.fps: 0 is out of range", "job.duration: -1 is out of range",
+                     "gait.swing: unknown key", "models[0].walk: 2 is out of range",
+                     "models[0].undulation: required key is missing"):
+        assert fragment in text
+    assert len(info.value.lines) == 5
+    assert all(line.startswith(str(path)) for line in info.value.lines)
+
+
+def test_good_job_resolves_defaults_and_overrides(good_file):
+    job = load_job(good_file)
+    assert job.name == "tiny" and job.job.frames == 10
+    a, d = job.model_specs()
+    assert a.dims.segments == 6 and d.dims.segments == 4         # per-model override
+    assert a.gait.cycle_speed == 2.0 and d.gait.cycle_speed == 1.0
+    assert d.dims.leg_reach == a.dims.leg_reach                  # the rest inherited
+    assert a.lane_x > d.lane_x                                   # A on the left in figures
+    assert job.models[1].paper_distance == 12.5
+    resolved = job.to_dict()
+    assert resolved["models"][0]["paper_distance"] is None
+    assert resolved["models"][1]["body"]["segments"] == 4
+
+
+def test_set_overrides(good_file):
+    job = load_job(good_file, ["job.duration=2", "models[0].walk=0.25", "models.1.label=E",
+                               "gait.cycle_speed=3", "job.name=renamed"])
+    assert job.job.duration == 2.0 and job.name == "renamed"
+    assert job.models[0].walk == 0.25 and job.models[1].label == "E"
+    assert job.models[0].gait.cycle_speed == 3.0
+    assert job.models[1].gait.cycle_speed == 1.0                 # its own override wins
+
+
+@pytest.mark.parametrize("override, fragment", [
+    ("models[0].walk=7", "models[0].walk: 7 is out of range; expected a number in [0, 1] "
+     "(set with --set)"),
+    ("models[5].walk=0.5", "there is no models[5] (the job has 2)"),
+    ("job.fps=fast", "job.fps: 'fast' (a string) is not an integer"),
+    ("nonsense", "expected key.path=value"),
+    ("job.duraton=3", "job.duraton: unknown key; did you mean 'duration'?"),
+    ("job.duration=nan", "job.duration: nan is not a finite number"),
+])
+def test_bad_overrides(good_file, tmp_path, capsys, override, fragment):
+    out = tmp_path / "out"
+    assert main(["simulate", str(good_file), "--out", str(out), "--set", override]) == 2
+    assert fragment in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_key_paths():
+    assert parse_key_path("models[2].body.segments") == ["models", 2, "body", "segments"]
+    assert parse_key_path("models.2.walk") == ["models", 2, "walk"]
+    assert parse_key_path("a..b") is None and parse_key_path("[0]") is None
+
+
+def test_bundled_jobs_are_valid(capsys):
+    paths = bundled_jobs()
+    names = {p.stem for p in paths}
+    assert {"verification1", "verification2", "verification3"} <= names
+    assert main(["validate", *map(str, paths)]) == 0
+    assert capsys.readouterr().out.count("ok: ") == len(paths)
+
+
+def test_paper_jobs_match_the_thesis_tables():
+    v1 = load_job(ROOT / "jobs/paper/verification1.toml")
+    assert [(m.label, m.walk, m.undulation) for m in v1.models] == [
+        ("A", 1, 0), ("B", 0.33, 0.66), ("C", 0.66, 0.33), ("D", 0, 1)]
+    v2 = load_job(ROOT / "jobs/paper/verification2.toml")
+    assert [(m.walk, m.undulation) for m in v2.models] == [(0.5, 0), (0.5, 0.66), (0.5, 0.5),
+                                                           (0.5, 0.65)]
+    v3 = load_job(ROOT / "jobs/paper/verification3.toml")
+    assert [(m.walk, m.undulation, m.paper_distance) for m in v3.models] == [
+        (1, 0, 41.175), (0.111, 0.833, 58.888), (0, 1, 59.152)]
+
+
+def test_list(capsys):
+    assert main(["list"]) == 0
+    out = capsys.readouterr().out
+    assert "paper/verification1" in out and "table 4.1" in out
+
+
+def test_validate_reports_each_file(good_file, capsys):
+    assert main(["validate", str(good_file), str(BAD / "out_of_range.toml")]) == 2
+    captured = capsys.readouterr()
+    assert "ok: " in captured.out and "models[0].walk" in captured.err
+
+
+def test_docs_describe_every_key():
+    text = (ROOT / "docs" / "jobs.md").read_text()
+    for table, keys in section_keys().items():
+        for key in keys:
+            assert f"`{key}`" in text, f"docs/jobs.md does not mention {table}.{key}"
+
+
+def test_console_script_exit_status(tmp_path):
+    exe = Path(sys.executable).with_name("mukade")
+    if not exe.exists():
+        exe = shutil.which("mukade")
+    if exe is None:
+        pytest.skip("the mukade console script is not installed")
+    res = subprocess.run([str(exe), "validate", str(BAD / "not_toml.toml")],
+                         capture_output=True, text=True)
+    assert res.returncode == 2 and "not valid TOML" in res.stderr
+    res = subprocess.run([str(exe), "run"], capture_output=True, text=True)
+    assert res.returncode == 2 and "usage" in res.stderr

@@ -1,0 +1,115 @@
+"""`mukade run` end to end on a short job, in a temporary folder."""
+
+import csv
+import hashlib
+import json
+
+import numpy as np
+import pytest
+
+from jobs.cli import main
+from sim.trajectory import Trajectory
+
+JOB = """
+[job]
+name = "short"
+title = "Short run"
+duration = 1.5
+fps = 20
+
+[body]
+segments = 8
+
+[[models]]
+label = "A"
+walk = 1.0
+undulation = 0.0
+
+[[models]]
+label = "B"
+walk = 0.33
+undulation = 0.66
+paper_distance = 5.0
+"""
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("run")
+    job = tmp / "short.toml"
+    job.write_text(JOB)
+    out = tmp / "out"
+    assert main(["run", str(job), "--out", str(out)]) == 0
+    return out
+
+
+def test_files_and_manifest(run_dir):
+    names = {"trajectory.npz", "metrics.json", "distances.csv", "distances.md", "manifest.json"}
+    assert names <= {p.name for p in run_dir.iterdir()}
+    assert not [p for p in run_dir.iterdir() if p.name.startswith(".")]   # no temp files left
+    manifest = json.loads((run_dir / "manifest.json").read_text())
+    assert manifest["job"]["job"]["name"] == "short"
+    assert manifest["job"]["models"][1]["paper_distance"] == 5.0
+    assert manifest["versions"]["numpy"] == np.__version__
+    assert manifest["started"] <= manifest["finished"]
+    listed = {o["path"]: o for o in manifest["outputs"]}
+    assert set(listed) == names - {"manifest.json"}
+    for name, entry in listed.items():
+        data = (run_dir / name).read_bytes()
+        assert entry["bytes"] == len(data)
+        assert entry["sha256"] == hashlib.sha256(data).hexdigest()
+
+
+def test_trajectory_file(run_dir):
+    tr = Trajectory.load(run_dir / "trajectory.npz")
+    M, F, N = 2, 31, 8                     # frames 0..30: 1.5 s at 20 fps plus the end state
+    assert tr.time.shape == (F,) and tr.time[-1] == pytest.approx(1.5)
+    assert np.allclose(np.diff(tr.time), 1 / 20)
+    assert list(tr.labels) == ["A", "B"]
+    assert tr.body_position.shape == (M, F, N, 3)
+    assert tr.body_forward.shape == (M, F, N, 3)
+    assert np.allclose(np.linalg.norm(tr.body_forward, axis=-1), 1)
+    assert tr.foot_position.shape == (M, F, N, 2, 3)
+    assert tr.foot_stance.shape == (M, F, N, 2) and tr.foot_stance.dtype == bool
+    assert tr.joint_angles.shape == (M, F, N, 2, 3)
+    assert tr.segment_spacing.shape == (M,) and tr.leg_reach.shape == (M,)
+    assert list(tr.walk) == [1.0, 0.33] and list(tr.undulation) == [0.0, 0.66]
+    # lanes along x, A on +x; everyone starts at y = 0
+    assert tr.body_position[0, 0, 0, 0] > tr.body_position[1, 0, 0, 0]
+    assert np.allclose(tr.body_position[:, 0, 0, 1], 0)
+
+
+def test_metrics_and_tables(run_dir):
+    metrics = json.loads((run_dir / "metrics.json").read_text())
+    rows = {r["label"]: r for r in metrics["models"]}
+    tr = Trajectory.load(run_dir / "trajectory.npz")
+    assert rows["A"]["distance_m"] == pytest.approx(tr.body_position[0, -1, 0, 1])
+    assert rows["B"]["distance_m"] > rows["A"]["distance_m"] and metrics["fastest"] == "B"
+    for r in rows.values():
+        assert r["max_stance_slip_m"] < 1e-6 and r["ik_residual_max_m"] <= 1e-6
+        assert 0.97 < r["spacing_ratio_min"] <= r["spacing_ratio_max"] <= 1.0 + 1e-9
+        assert r["mean_speed_m_s"] == pytest.approx(r["distance_m"] / 1.5)
+    with open(run_dir / "distances.csv") as fh:
+        table = list(csv.DictReader(fh))
+    assert [t["label"] for t in table] == ["A", "B"]
+    assert float(table[1]["distance_m"]) == pytest.approx(rows["B"]["distance_m"], abs=1e-3)
+    assert table[1]["paper_distance_m"] == "5.000" and table[0]["paper_distance_m"] == ""
+    md = (run_dir / "distances.md").read_text()
+    assert "| walk | 1 | 0.33 |" in md and "| thesis (m) |  | 5.000 |" in md
+
+
+def test_rerun_replaces_files_in_place(run_dir, tmp_path, capsys):
+    job = tmp_path / "short.toml"
+    job.write_text(JOB)
+    before = (run_dir / "trajectory.npz").read_bytes()
+    assert main(["simulate", str(job), "--out", str(run_dir)]) == 0
+    assert (run_dir / "trajectory.npz").read_bytes() == before      # deterministic
+    assert "fastest: B" in capsys.readouterr().out
+
+
+def test_default_output_folder(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    job = tmp_path / "short.toml"
+    job.write_text(JOB)
+    assert main(["simulate", str(job), "--set", "job.duration=0.5"]) == 0
+    assert (tmp_path / "output" / "short" / "manifest.json").exists()
