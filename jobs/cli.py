@@ -9,8 +9,10 @@ import time
 import traceback
 from pathlib import Path
 
-from .job import Job
 from .loader import JobFileError, load_job
+from render.backend import BackendError
+from render.video import VideoError
+
 from .run import default_output, execute, summary_table
 
 BUNDLED = Path(__file__).resolve().parent
@@ -32,10 +34,6 @@ def resolve_job_path(text: str) -> Path:
     return candidate if candidate.exists() else path
 
 
-def _load(args) -> Job:
-    return load_job(resolve_job_path(args.file), args.set or [])
-
-
 def cmd_validate(args) -> int:
     status = 0
     for text in args.files:
@@ -51,15 +49,38 @@ def cmd_validate(args) -> int:
     return status
 
 
-def cmd_simulate(args) -> int:
-    job = _load(args)
+def _overrides(args) -> list[str]:
+    extra = list(args.set or [])
+    if getattr(args, "variant", None):
+        extra.append(f"render.variant={args.variant}")
+    if getattr(args, "quality", None):
+        extra.append(f"render.quality={args.quality}")
+    return extra
+
+
+def _execute(args, pictures: bool) -> int:
+    overrides = _overrides(args)
+    job = load_job(resolve_job_path(args.file), overrides)
     out_dir = Path(args.out) if args.out else default_output(job)
     started = time.perf_counter()
-    result = execute(job, out_dir, command=sys.argv, overrides=args.set or [])
+    result = execute(job, out_dir, command=sys.argv, overrides=overrides, pictures=pictures,
+                     export_meshes=args.export_meshes)
     print(summary_table(result.metrics))
-    print(f"wrote {len(result.out.written)} files to {out_dir}/ in "
-          f"{time.perf_counter() - started:.2f} s")
+    made = result.pictures
+    if made is not None:
+        per = made.timings["frames_s"] / max(made.rendered, 1)
+        print(f"rendered {made.rendered} frames ({made.variant}, {made.width}x{made.height}, "
+              f"{made.spp} spp) in {made.timings['frames_s']:.1f} s, {per:.2f} s/frame")
+    print(f"wrote {out_dir}/ in {time.perf_counter() - started:.1f} s")
     return 0
+
+
+def cmd_simulate(args) -> int:
+    return _execute(args, pictures=False)
+
+
+def cmd_run(args) -> int:
+    return _execute(args, pictures=True)
 
 
 def cmd_list(args) -> int:
@@ -94,6 +115,8 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--set", action="append", metavar="KEY=VALUE",
                        help="override a job setting, e.g. --set job.duration=2 or "
                        "--set models[0].walk=0.5 (repeatable)")
+        p.add_argument("--export-meshes", choices=("glb", "ply"), metavar="FORMAT",
+                       help="also write every frame's meshes to meshes/ (glb or ply)")
         p.set_defaults(func=func)
         return p
 
@@ -103,7 +126,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_validate)
     job_command("simulate", "simulate a job: trajectory, metrics and distance tables only",
                 cmd_simulate)
-    job_command("run", "run the whole job", cmd_simulate)
+    p = job_command("run", "run the whole job: simulation, frames, stills, figure, contact "
+                    "sheet and video", cmd_run)
+    p.add_argument("--variant", choices=("auto", "cuda_ad_rgb", "llvm_ad_rgb", "scalar_rgb"),
+                   help="Mitsuba variant (same as --set render.variant=...)")
+    p.add_argument("--quality", choices=("draft", "preview", "final"),
+                   help="render preset (same as --set render.quality=...)")
     p = sub.add_parser("list", help="list the bundled job files")
     p.set_defaults(func=cmd_list)
     return parser
@@ -117,6 +145,9 @@ def main(argv: list[str] | None = None) -> int:
         for line in exc.lines:
             print(f"error: {line}", file=sys.stderr)
         return EXIT_INVALID
+    except (BackendError, VideoError) as exc:
+        print(f"mukade: {exc}", file=sys.stderr)
+        return EXIT_FAILED
     except KeyboardInterrupt:
         print("mukade: interrupted", file=sys.stderr)
         return 130

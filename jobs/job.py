@@ -12,14 +12,15 @@ from typing import Any
 
 from sim.model import Dimensions, GaitSettings, IKSettings, ModelSpec
 
-from .schema import Problems, join, keys_of, num, read_section, show, text, unknown_keys
+from .schema import (Problems, choice, flag, join, keys_of, num, numbers, read_section, show,
+                     text, unknown_keys)
 
 SAFE_NAME = r"[A-Za-z0-9][A-Za-z0-9._-]{0,63}"
 SAFE_NAME_WORDS = "a name of 1 to 64 letters, digits, '.', '_' or '-' that starts with a letter or digit"
 LABEL = r"[A-Za-z0-9][A-Za-z0-9 ._+-]{0,15}"
 
 #: limits that keep a job from exhausting memory or disk
-LIMITS = {"models": 16, "segments": 200, "frames": 100_000}
+LIMITS = {"models": 16, "segments": 200, "frames": 100_000, "width": 7680, "height": 4320}
 
 
 @dataclass(frozen=True)
@@ -94,6 +95,61 @@ class Lanes:
                          doc="distance between neighbouring lanes (models side by side along x)")
 
 
+QUALITY = {"draft": (480, 270, 1), "preview": (960, 540, 9), "final": (1920, 1080, 16)}
+VARIANT_CHOICES = ("auto", "cuda_ad_rgb", "llvm_ad_rgb", "scalar_rgb")
+X264_PRESETS = ("ultrafast", "superfast", "veryfast", "faster", "fast", "medium", "slow",
+                "slower", "veryslow")
+
+
+@dataclass(frozen=True)
+class Render:
+    quality: str = choice("preview", tuple(QUALITY),
+                          doc="draft 480x270 at 1 spp, preview 960x540 at 9, final 1920x1080 at 16")
+    width: int | None = num(None, lo=16, hi=LIMITS["width"], integer=True,
+                            doc="image width in pixels (even); default from quality")
+    height: int | None = num(None, lo=16, hi=LIMITS["height"], integer=True,
+                             doc="image height in pixels (even); default from quality")
+    spp: int | None = num(None, lo=1, hi=4096, integer=True,
+                          doc="samples per pixel, a square (1, 4, 9, 16 ...); default from quality")
+    variant: str = choice("auto", VARIANT_CHOICES,
+                          doc="Mitsuba variant; auto takes cuda_ad_rgb, llvm_ad_rgb, scalar_rgb "
+                          "in that order, whichever works")
+    seed: int = num(0, lo=0, hi=2**31 - 1, integer=True,
+                    doc="frame f is rendered with seed + f")
+    frames: bool = flag(True, doc="keep every display frame as frames/frame_NNNNN.png")
+    keep_exr: bool = flag(False, doc="also keep the linear renders as raw/frame_NNNNN.exr")
+    labels: bool = flag(True, doc="draw lane labels, distances, time and line distances")
+
+    def resolved(self) -> tuple[int, int, int]:
+        w, h, spp = QUALITY[self.quality]
+        return (self.width or w, self.height or h, self.spp or spp)
+
+
+@dataclass(frozen=True)
+class CameraSettings:
+    mode: str = choice("follow", ("follow", "fixed"),
+                       doc="follow: the view moves with the pack; fixed: the whole stretch")
+    tilt_deg: float = num(20.0, lo=0, hi=60, unit="degrees",
+                          doc="0 looks straight down; more tilts the view back along the track")
+    fov_deg: float = num(40.0, lo=5, hi=120, unit="degrees", doc="horizontal field of view")
+
+
+@dataclass(frozen=True)
+class Stills:
+    times: tuple = numbers((), max_items=50, lo=0, hi=3600, unit="seconds",
+                           doc="times of the stills (each within the run), e.g. [5, 10]")
+    figure: bool = flag(True, doc="put the stills side by side in figure.png")
+    contact_sheet: int = num(12, lo=0, hi=100, integer=True,
+                             doc="evenly spaced frames in contact_sheet.png (0: none)")
+
+
+@dataclass(frozen=True)
+class Video:
+    enabled: bool = flag(True, doc="write video.mp4 (H.264, yuv420p)")
+    crf: int = num(20, lo=0, hi=51, integer=True, doc="x264 quality, lower is better")
+    preset: str = choice("veryfast", X264_PRESETS, doc="x264 speed preset")
+
+
 @dataclass(frozen=True)
 class ModelEntry:
     label: str = text(pattern=LABEL, max_length=16,
@@ -104,6 +160,8 @@ class ModelEntry:
                             doc="undulation weight; Phi1 = undulation * undulation_max_deg")
     paper_distance: float = num(math.nan, lo=0, hi=1e6, unit="m",
                                 doc="the thesis' reported distance, shown beside ours")
+    colour: str | None = text(None, pattern=r"#[0-9A-Fa-f]{6}", words="a colour '#rrggbb'",
+                              doc="the model's colour in pictures; default from a palette")
     gait: Gait | None = None
     body: Body | None = None
 
@@ -118,6 +176,10 @@ class Job:
     body: Body
     ik: IK
     lanes: Lanes
+    render: Render
+    camera: CameraSettings
+    stills: Stills
+    video: Video
     models: tuple[ModelEntry, ...]
     source: str | None = None
 
@@ -153,7 +215,8 @@ class Job:
         return clean(out)
 
 
-SECTIONS = {"job": JobInfo, "gait": Gait, "body": Body, "ik": IK, "lanes": Lanes}
+SECTIONS = {"job": JobInfo, "gait": Gait, "body": Body, "ik": IK, "lanes": Lanes,
+            "render": Render, "camera": CameraSettings, "stills": Stills, "video": Video}
 TOP_LEVEL = tuple(SECTIONS) + ("models",)
 
 
@@ -222,6 +285,18 @@ def _cross_checks(job: Job, problems: Problems) -> None:
     if job.job.frames < 1:
         problems.add("job.duration", f"{job.job.duration:g} s at {job.job.fps} fps is less than "
                      "one frame; expected at least 1 / fps seconds")
+    width, height, spp = job.render.resolved()
+    for key, value in (("width", width), ("height", height)):
+        if value % 2:
+            problems.add(f"render.{key}", f"{value} is odd; expected an even number of pixels "
+                         "(H.264 video needs even sizes)")
+    if int(round(spp ** 0.5)) ** 2 != spp:
+        problems.add("render.spp", f"{spp} is not a square; expected 1, 4, 9, 16, 25, ... "
+                     "(the stratified sampler takes square counts)")
+    for i, t in enumerate(job.stills.times):
+        if t > job.job.duration:
+            problems.add(f"stills.times[{i}]", f"{t:g} is after the end of the run; expected "
+                         f"times in [0, {job.job.duration:g}] (job.duration)")
     reported = set()
     for i, m in enumerate(job.models):
         why = m.body.dimensions().reach_problem(m.gait.swing_height)

@@ -64,12 +64,18 @@ class OutputDir:
     def path(self, name: str) -> Path:
         return self.root / name
 
-    def write_bytes(self, name: str, data: bytes) -> Path:
+    def write_bytes(self, name: str, data: bytes, record: bool = True) -> Path:
         target = self.path(name)
         target.parent.mkdir(parents=True, exist_ok=True)
         atomic_write(target, data)
-        self.record(name, data)
+        if record:
+            self.record(name, data)
         return target
+
+    def record_group(self, folder: str, count: int, what: str) -> None:
+        """Note a folder of many files (frames) as one manifest entry."""
+        self.written = [w for w in self.written if w["path"] != folder]
+        self.written.append({"path": folder, "files": count, "what": what})
 
     def record(self, name: str, data: bytes | None = None) -> None:
         """Note a file for the manifest (reading it back if ``data`` is not given)."""

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import math
+import sys
 import time
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
+from typing import TextIO
 
 from sim.metrics import run_metrics
 from sim.simulate import sample_times, simulate
@@ -29,6 +31,7 @@ class RunResult:
     trajectory: Trajectory
     metrics: dict
     timings: dict = field(default_factory=dict)
+    pictures: object = None
 
 
 def _now() -> str:
@@ -40,8 +43,13 @@ def simulate_job(job: Job) -> Trajectory:
 
 
 def execute(job: Job, out_dir: Path, *, command: list[str] | None = None,
-            overrides: list[str] | None = None) -> RunResult:
-    """Simulate ``job`` and write its files into ``out_dir``; the manifest is written last."""
+            overrides: list[str] | None = None, pictures: bool = False,
+            export_meshes: str | None = None, log: TextIO = sys.stderr) -> RunResult:
+    """Simulate ``job`` and write its files into ``out_dir``; the manifest is written last.
+
+    pictures : also render frames, stills, figure, contact sheet and video (``mukade run``).
+    export_meshes : 'glb' or 'ply' to write every frame's meshes too.
+    """
     started = _now()
     clock = time.perf_counter()
     out = OutputDir(out_dir)
@@ -62,6 +70,21 @@ def execute(job: Job, out_dir: Path, *, command: list[str] | None = None,
     out.write_text("distances.md", distances_markdown(metrics, paper, job.job.title or job.name))
 
     result = RunResult(out=out, trajectory=traj, metrics=metrics, timings=timings)
+    render_info = None
+    if pictures or export_meshes:
+        from . import pictures as pics                    # the renderer is imported on demand
+        if export_meshes:
+            t0 = time.perf_counter()
+            pics.export_meshes(job, traj, out, export_meshes, log=log)
+            timings["export_meshes_s"] = time.perf_counter() - t0
+        if pictures:
+            made = pics.render_pictures(job, traj, out, log=log)
+            result.pictures = made
+            width, height, spp = made.width, made.height, made.spp
+            render_info = {"variant": made.variant, "width": width, "height": height,
+                           "spp": spp, "frames_rendered": made.rendered,
+                           "timings": made.timings, "video": made.video}
+            timings["pictures_s"] = made.timings["total_s"]
     timings["total_s"] = time.perf_counter() - clock
     out.write_json("manifest.json", {
         "mukade": package_versions().get("mukade"),
@@ -74,6 +97,7 @@ def execute(job: Job, out_dir: Path, *, command: list[str] | None = None,
         "started": started,
         "finished": _now(),
         "timings": timings,
+        "render": render_info,
         "outputs": list(out.written),
     })
     return result

@@ -27,3 +27,32 @@ def paper_run():
     specs = [ModelSpec(label=f"m{i}", walk=w, undulation=u, lane_x=8.0 * i)
              for i, (w, u) in enumerate(PAPER_MODELS)]
     return simulate(specs, sample_times(6.0, 60), 60)
+
+
+def pytest_addoption(parser):
+    parser.addoption("--regen-thumbnails", action="store_true", default=False,
+                     help="render the reference thumbnails in tests/data/thumbnails anew "
+                     "(and pass the comparisons)")
+
+
+@pytest.fixture(scope="session")
+def regen_thumbnails(request):
+    return request.config.getoption("--regen-thumbnails")
+
+
+def _variant(name):
+    from render.backend import probe
+    ok, why = probe(name)
+    if not ok:
+        pytest.skip(f"Mitsuba variant {name} does not work here: {why}")
+    return name
+
+
+@pytest.fixture(scope="session")
+def llvm_variant():
+    return _variant("llvm_ad_rgb")
+
+
+@pytest.fixture(scope="session")
+def scalar_variant():
+    return _variant("scalar_rgb")

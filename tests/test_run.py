@@ -1,4 +1,5 @@
-"""`mukade run` end to end on a short job, in a temporary folder."""
+"""`mukade simulate` end to end on a short job, in a temporary folder (the pictures of
+`mukade run` are tested in test_pictures_run.py)."""
 
 import csv
 import hashlib
@@ -39,7 +40,7 @@ def run_dir(tmp_path_factory):
     job = tmp / "short.toml"
     job.write_text(JOB)
     out = tmp / "out"
-    assert main(["run", str(job), "--out", str(out)]) == 0
+    assert main(["simulate", str(job), "--out", str(out)]) == 0
     return out
 
 

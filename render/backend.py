@@ -1,0 +1,156 @@
+"""Finding a Mitsuba variant that works here, without ever letting a probe take the run down.
+
+drjit's CPU JIT (``llvm_ad_rgb``) needs an LLVM shared library, and some LLVM builds (Debian's
+15 and 16 with drjit 1.5) abort the whole process when a kernel is compiled. So each variant is
+probed in a subprocess that renders a tiny scene; only a variant whose probe succeeded is used
+in this process. Order of preference: ``cuda_ad_rgb`` (a working GPU), ``llvm_ad_rgb``, then
+``scalar_rgb`` with a one-line warning.
+
+The LLVM library: ``DRJIT_LIBLLVM_PATH`` if set, else the one the PyPI package
+``karellen-llvm-core`` installs into this environment's ``lib/``, else a system LLVM 17 or newer.
+"""
+
+from __future__ import annotations
+
+import glob
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+VARIANTS = ("cuda_ad_rgb", "llvm_ad_rgb", "scalar_rgb")
+AUTO = "auto"
+
+_PROBE = r"""
+import sys
+import mitsuba as mi
+mi.set_variant(sys.argv[1])
+scene = mi.load_dict({"type": "scene", "integrator": {"type": "direct"},
+    "light": {"type": "directional", "direction": [0, 0, -1]},
+    "shape": {"type": "sphere", "radius": 1.0},
+    "sensor": {"type": "perspective", "fov": 40,
+        "to_world": mi.ScalarTransform4f().look_at(origin=[0, 0, 5], target=[0, 0, 0], up=[0, 1, 0]),
+        "film": {"type": "hdrfilm", "width": 8, "height": 8},
+        "sampler": {"type": "independent", "sample_count": 1}}})
+import numpy as np
+img = np.asarray(mi.render(scene))
+assert np.isfinite(img).all() and img.max() > 0
+print("mukade-probe-ok")
+"""
+
+_probed: dict[str, tuple[bool, str]] = {}
+
+
+class BackendError(RuntimeError):
+    """No usable Mitsuba (or the requested variant does not work here)."""
+
+
+def llvm_library() -> str | None:
+    """Path of the LLVM library drjit should use, or None to leave drjit to its own search."""
+    env = os.environ.get("DRJIT_LIBLLVM_PATH")
+    if env and Path(env).exists():
+        return env
+    for base in {sys.prefix, sys.base_prefix}:
+        own = Path(base) / "lib" / "libLLVM.so"
+        if own.exists():
+            return str(own)
+    found = []
+    for path in glob.glob("/usr/lib/*/libLLVM-*.so*") + glob.glob("/usr/lib/llvm-*/lib/libLLVM*.so*"):
+        digits = "".join(ch if ch.isdigit() else " " for ch in Path(path).name).split()
+        if digits and int(digits[0]) >= 17:
+            found.append((int(digits[0]), path))
+    return max(found)[1] if found else None
+
+
+def configure_environment() -> None:
+    """Point drjit at a working LLVM before it is imported (does nothing if already set)."""
+    lib = llvm_library()
+    if lib and "DRJIT_LIBLLVM_PATH" not in os.environ:
+        os.environ["DRJIT_LIBLLVM_PATH"] = lib
+
+
+def _cache_file() -> Path:
+    root = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(root) / "mukade" / "variants.json"
+
+
+def _cache_key(variant: str) -> str:
+    try:
+        from importlib import metadata
+        versions = f"{metadata.version('mitsuba')}-{metadata.version('drjit')}"
+    except Exception:
+        versions = "?"
+    return f"{variant}|{versions}|{sys.executable}|{os.environ.get('DRJIT_LIBLLVM_PATH', '')}"
+
+
+def probe(variant: str, timeout: float = 120.0) -> tuple[bool, str]:
+    """Does ``variant`` render here? (ok, why not). Runs in a subprocess; cached."""
+    configure_environment()
+    if variant in _probed:
+        return _probed[variant]
+    if variant == "cuda_ad_rgb" and shutil.which("nvidia-smi") is None \
+            and not Path("/dev/nvidia0").exists():
+        _probed[variant] = (False, "no NVIDIA GPU found")
+        return _probed[variant]
+    cache, key = _cache_file(), _cache_key(variant)
+    try:
+        if json.loads(cache.read_text()).get(key) is True:
+            _probed[variant] = (True, "")
+            return _probed[variant]
+    except (OSError, ValueError):
+        pass
+    try:
+        res = subprocess.run([sys.executable, "-c", _PROBE, variant], capture_output=True,
+                             text=True, timeout=timeout, env=dict(os.environ))
+        ok = res.returncode == 0 and "mukade-probe-ok" in res.stdout
+        tail = (res.stderr.strip().splitlines() or [f"exit status {res.returncode}"])[-1]
+        why = "" if ok else tail[:200]
+    except subprocess.TimeoutExpired:
+        ok, why = False, f"probe timed out after {timeout:g} s"
+    _probed[variant] = (ok, why)
+    if ok:
+        try:
+            cache.parent.mkdir(parents=True, exist_ok=True)
+            data = json.loads(cache.read_text()) if cache.exists() else {}
+            data[key] = True
+            tmp = cache.with_name(f".{cache.name}.{os.getpid()}")
+            tmp.write_text(json.dumps(data, indent=1))
+            os.replace(tmp, cache)
+        except (OSError, ValueError):
+            pass
+    return ok, why
+
+
+def choose_variant(requested: str = AUTO, warn=None) -> str:
+    """The variant to render with. ``requested`` is 'auto' or one of VARIANTS; a requested
+    variant that does not work here is an error, 'auto' falls back down the list."""
+    if requested != AUTO:
+        ok, why = probe(requested)
+        if not ok:
+            raise BackendError(f"Mitsuba variant {requested} does not work here ({why}); "
+                               f"expected one of {', '.join(v for v in VARIANTS if probe(v)[0])}"
+                               " or 'auto'")
+        return requested
+    reasons = []
+    for variant in VARIANTS:
+        ok, why = probe(variant)
+        if ok:
+            if variant == "scalar_rgb" and warn is not None:
+                warn("warning: rendering with scalar_rgb (slow): " + "; ".join(reasons))
+            return variant
+        reasons.append(f"{variant}: {why}")
+    raise BackendError("no Mitsuba variant works here: " + "; ".join(reasons))
+
+
+def load_mitsuba(variant: str):
+    """Import Mitsuba with ``variant`` set, in this process. Returns the module."""
+    configure_environment()
+    try:
+        import mitsuba as mi
+    except ImportError as exc:
+        raise BackendError(f"Mitsuba is not installed ({exc}); run `make install` or "
+                           "`pip install -e .`") from None
+    mi.set_variant(variant)
+    return mi

@@ -1,0 +1,55 @@
+"""Image files through OpenImageIO: PNG for display images, EXR for linear renders.
+
+Every write goes to a temporary name in the target folder and is renamed when complete.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+try:
+    import OpenImageIO as oiio
+except ImportError as _exc:       # kept, and raised when an image is actually needed
+    _IMPORT_ERROR = _exc
+
+    class _Missing:
+        def __getattr__(self, name):
+            raise ImportError(f"OpenImageIO is not installed ({_IMPORT_ERROR}); run "
+                              "`make install` or `pip install OpenImageIO`")
+    oiio = _Missing()
+
+
+class ImageWriteError(OSError):
+    pass
+
+
+def write_image(path: Path, pixels: np.ndarray, fileformat: str | None = None) -> None:
+    """Write (H, W, C) ``pixels`` (uint8 -> 8-bit, float -> half for EXR) atomically."""
+    path = Path(path)
+    fmt = fileformat or path.suffix.lstrip(".").lower()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}.{fmt}")
+    buf = oiio.ImageBuf(np.ascontiguousarray(pixels))
+    dtype = oiio.HALF if fmt == "exr" else oiio.UINT8
+    if fmt == "exr":
+        buf.specmod().attribute("compression", "zip")
+    elif fmt == "png":
+        buf.specmod().attribute("png:compressionLevel", 3)     # ~20 % faster, ~10 % larger
+    try:
+        if not buf.write(str(tmp), dtype):
+            raise ImageWriteError(f"cannot write {path}: {buf.geterror() or oiio.geterror()}")
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def read_image(path: Path) -> np.ndarray:
+    """(H, W, C) float32 pixels of an image file (8-bit files scaled to [0, 1])."""
+    buf = oiio.ImageBuf(str(path))
+    if buf.has_error:
+        raise OSError(f"cannot read {path}: {buf.geterror()}")
+    return buf.get_pixels(oiio.FLOAT)

@@ -1,0 +1,134 @@
+"""Posing: the trajectory's poses and joint angles -> world vertices of every part, per frame.
+
+Each model becomes two meshes with a fixed vertex count for the whole run: ``<i>.body`` (head
+and segments) and ``<i>.legs`` (bones and joint balls). :meth:`Poser.pose` fills their vertex
+arrays for one sample with numpy; faces never change.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim.model import Dimensions
+from sim.trajectory import DIMENSION_KEYS, Trajectory
+
+from .templates import PartSet, part_set
+
+UP = np.array([0.0, 0.0, 1.0])
+SIDE_SIGN = np.array([-1.0, 1.0])
+
+
+@dataclass(frozen=True)
+class MeshSpec:
+    """A mesh of the scene: its name, which model it belongs to (-1: none), its role
+    ('body', 'legs', 'ground', 'lines') and its faces (T, 3) int32."""
+
+    name: str
+    model: int
+    role: str
+    faces: np.ndarray
+    vertex_count: int
+
+
+def model_dimensions(traj: Trajectory, m: int) -> Dimensions:
+    values = {k: traj.dims[k][m].item() for k in DIMENSION_KEYS}
+    values["segments"] = int(values["segments"])
+    return Dimensions(**values)
+
+
+def _stack_faces(template_faces: np.ndarray, copies: int, vertex_count: int,
+                 start: int = 0) -> np.ndarray:
+    offsets = start + vertex_count * np.arange(copies)
+    return (template_faces[None] + offsets[:, None, None]).reshape(-1, 3)
+
+
+def leg_points(body: np.ndarray, forward: np.ndarray, angles: np.ndarray,
+               dims: Dimensions) -> np.ndarray:
+    """(n, 2, 4, 3) hip, end of L0, knee and foot tip of every leg, by forward kinematics of the
+    joint angles. body, forward : (n, 3); angles : (n, 2, 3)."""
+    right = np.stack([forward[:, 1], -forward[:, 0], np.zeros(len(forward))], axis=-1)
+    out = SIDE_SIGN[None, :, None] * right[:, None, :]                     # (n, 2, 3)
+    yaw, q1, q2 = angles[..., 0], angles[..., 1], angles[..., 2]
+    d = np.cos(yaw)[..., None] * out + np.sin(yaw)[..., None] * forward[:, None, :]
+    hip = body[:, None, :] + dims.hip_offset * out
+    coxa = hip + dims.coxa_length * d
+    knee = coxa + dims.femur_length * (np.cos(q1)[..., None] * d + np.sin(q1)[..., None] * UP)
+    q12 = q1 + q2
+    foot = knee + dims.tibia_length * (np.cos(q12)[..., None] * d + np.sin(q12)[..., None] * UP)
+    return np.stack([hip, coxa, knee, foot], axis=2)
+
+
+class _ModelPoser:
+    def __init__(self, traj: Trajectory, m: int):
+        self.m = m
+        self.dims = model_dimensions(traj, m)
+        self.n = self.dims.segments
+        self.parts: PartSet = part_set(self.dims)
+        p = self.parts
+        vs, vh = len(p.segment.vertices), len(p.head.vertices)
+        vb, vj = len(p.bone.vertices), len(p.ball.vertices)
+        n = self.n
+        self.body_faces = np.concatenate([
+            p.head.faces, _stack_faces(p.segment.faces, n, vs, start=vh)]).astype(np.int32)
+        self.body_count = vh + n * vs
+        bones = n * 2 * 3
+        self.legs_faces = np.concatenate([
+            _stack_faces(p.bone.faces, bones, vb),
+            _stack_faces(p.ball.faces, bones, vj, start=bones * vb)]).astype(np.int32)
+        self.legs_count = bones * (vb + vj)
+        self.bone_radius = np.array(p.bone_radius)
+        self.joint_radius = np.array(p.joint_radius)
+
+    def pose(self, traj: Trajectory, f: int) -> tuple[np.ndarray, np.ndarray]:
+        n, p = self.n, self.parts
+        body = traj.body_position[self.m, f, :n]
+        forward = traj.body_forward[self.m, f, :n]
+        right = np.stack([forward[:, 1], -forward[:, 0], np.zeros(n)], axis=-1)
+        frames = np.stack([right, forward, np.broadcast_to(UP, (n, 3))], axis=1)  # (n, 3, 3)
+        segs = body[:, None, :] + p.segment.vertices @ frames
+        head = body[0] + p.head.vertices @ frames[0]
+        body_v = np.concatenate([head, segs.reshape(-1, 3)])
+
+        pts = leg_points(body, forward, traj.joint_angles[self.m, f, :n], self.dims)
+        start, end = pts[:, :, :3], pts[:, :, 1:]                          # (n, 2, 3, 3)
+        axis = end - start
+        length = np.linalg.norm(axis, axis=-1, keepdims=True)
+        # every bone of a leg lies in the vertical plane of its L0 direction: the plane's
+        # horizontal normal is a side axis shared by the three bones
+        side = np.cross(UP, pts[:, :, 3] - pts[:, :, 0])
+        side[..., 2] = 0.0
+        side /= np.maximum(np.linalg.norm(side, axis=-1, keepdims=True), 1e-12)
+        side = np.broadcast_to(side[:, :, None, :], axis.shape)
+        x = axis / np.maximum(length, 1e-12)
+        z = np.cross(x, side)
+        radius = self.bone_radius[None, None, :, None]
+        # each bone's frame, rows scaled: template x runs along the bone, y and z are radii
+        frames = np.stack([length * x, radius * side, radius * z], axis=-2)   # (n, 2, 3, 3, 3)
+        bones = start[..., None, :] + p.bone.vertices @ frames
+        joints = (start[..., None, :]
+                  + self.joint_radius[None, None, :, None, None] * p.ball.vertices)
+        legs_v = np.concatenate([bones.reshape(-1, 3), joints.reshape(-1, 3)])
+        return body_v.astype(np.float32), legs_v.astype(np.float32)
+
+
+class Poser:
+    """Poses every model of a trajectory; ``meshes`` lists the meshes it fills."""
+
+    def __init__(self, traj: Trajectory):
+        self.traj = traj
+        self.models = [_ModelPoser(traj, m) for m in range(traj.models)]
+        self.meshes = []
+        for mp in self.models:
+            self.meshes.append(MeshSpec(f"{mp.m}.body", mp.m, "body", mp.body_faces,
+                                        mp.body_count))
+            self.meshes.append(MeshSpec(f"{mp.m}.legs", mp.m, "legs", mp.legs_faces,
+                                        mp.legs_count))
+
+    def pose(self, f: int) -> dict[str, np.ndarray]:
+        """{mesh name: (V, 3) float32 world vertices} at sample ``f``."""
+        out = {}
+        for mp in self.models:
+            out[f"{mp.m}.body"], out[f"{mp.m}.legs"] = mp.pose(self.traj, f)
+        return out

@@ -1,0 +1,149 @@
+"""Rendered pictures: reference thumbnails, and checks that catch a wrong picture even where a
+reference drifts (lines where the camera puts them, lane colours, travel downwards, labels)."""
+
+import numpy as np
+import pytest
+
+from jobs.loader import load_job
+from jobs.pictures import Scene
+from jobs.run import simulate_job
+from render.composite import to_srgb8
+from render.images import read_image, write_image
+from render.mitsuba_scene import FrameRenderer
+from scene.ground import LINE_WIDTH, START_WIDTH
+
+from conftest import DATA, ROOT
+
+THUMBS = DATA / "thumbnails"
+THUMB_W, THUMB_H, THUMB_SPP = 160, 90, 4
+#: (job, frames): t = 0, 5 and 10 s of the paper's verification runs
+REFERENCES = [("verification1", (0, 150, 300)), ("verification2", (150,))]
+MEAN_ERROR, MAX_ERROR = 0.01, 0.35       # per channel, sRGB in [0, 1] (idiff-style)
+
+
+def paper_scene(name, width, height, overrides=()):
+    job = load_job(ROOT / f"jobs/paper/{name}.toml", list(overrides))
+    traj = simulate_job(job)
+    return job, traj, Scene(job, traj, width, height)
+
+
+W, H = 640, 360
+
+
+@pytest.fixture(scope="module")
+def v1_small(llvm_variant):
+    """Verification 1 at 640x360, camera fixed over the whole stretch."""
+    job, traj, scene = paper_scene("verification1", W, H, ["camera.mode=fixed"])
+    renderer = FrameRenderer(llvm_variant, scene.meshes(0), scene.cameras[0], 4)
+
+    def frame(f):
+        renderer.update(scene.poser.pose(f), scene.cameras[f])
+        return renderer.render(f)
+    return job, traj, scene, frame
+
+
+@pytest.mark.parametrize("name, frames", REFERENCES)
+def test_reference_thumbnails(name, frames, llvm_variant, regen_thumbnails):
+    import OpenImageIO as oiio
+    job, traj, scene = paper_scene(name, THUMB_W, THUMB_H)
+    renderer = FrameRenderer(llvm_variant, scene.meshes(frames[0]), scene.cameras[frames[0]],
+                             THUMB_SPP)
+    for f in frames:
+        renderer.update(scene.poser.pose(f), scene.cameras[f])
+        image = to_srgb8(renderer.render(f))
+        ref = THUMBS / f"{name}_{f:05d}.png"
+        if regen_thumbnails or not ref.exists():
+            if not regen_thumbnails:
+                pytest.fail(f"no reference {ref}; run pytest --regen-thumbnails")
+            write_image(ref, image)
+            continue
+        got = oiio.ImageBuf(np.ascontiguousarray(image.astype(np.float32) / 255.0))
+        want = oiio.ImageBuf(str(ref))
+        cmp = oiio.ImageBufAlgo.compare(got, want, 0.1, 0.1)
+        assert cmp.meanerror <= MEAN_ERROR, (ref.name, cmp.meanerror)
+        assert cmp.maxerror <= MAX_ERROR or cmp.nfail < 0.005 * THUMB_W * THUMB_H * 3, \
+            (ref.name, cmp.maxerror, cmp.nfail)
+
+
+def test_lines_appear_where_the_camera_projects_them(v1_small):
+    job, traj, scene, frame = v1_small
+    f = 150
+    img = to_srgb8(frame(f)).astype(float) / 255.0
+    cam = scene.cameras[f]
+    seen = 0
+    x = scene.track.x_max - 0.3            # just inside the lines' left end (+x is image left)
+    for y in scene.track.lines:
+        half = (START_WIDTH if y == 0 else LINE_WIDTH) / 2
+        (px, py), depth = cam.project(np.array([x, y, 0.0]))
+        (_, near), _ = cam.project(np.array([x, y - half, 0.0]))
+        (_, far), _ = cam.project(np.array([x, y + half, 0.0]))
+        col, row = int(px), int(py)
+        above, below = int(np.floor(min(near, far))) - 3, int(np.ceil(max(near, far))) + 3
+        if depth <= 0 or not (0 <= above and below < H and 0 <= col < W):
+            continue
+        on = img[above + 2:below - 1, col].mean(axis=1).max()        # the line's rows
+        off = img[[above, below], col].mean(axis=1).max()            # ground beside it
+        assert on > 0.7 and on - off > 0.2, (y, on, off)
+        seen += 1
+    assert seen >= 4
+
+
+def test_each_lane_shows_its_model_colour(v1_small):
+    job, traj, scene, frame = v1_small
+    f = 150
+    img = frame(f)
+    cam = scene.cameras[f]
+    for m in range(traj.models):
+        colour = np.asarray(scene.colours[m])
+        (px, py), _ = cam.project(traj.body_position[m, f, 3])     # a segment behind the head
+        x, y = int(px), int(py)
+        patch = img[max(y - 4, 0):y + 5, max(x - 4, 0):x + 5].reshape(-1, 3)
+        chroma = patch / np.maximum(patch.sum(axis=1, keepdims=True), 1e-6)
+        target = colour / colour.sum()
+        best = np.linalg.norm(chroma - target, axis=1).min()
+        others = [np.linalg.norm(chroma - c / np.sum(c), axis=1).min()
+                  for i, c in enumerate(map(np.asarray, scene.colours[:traj.models])) if i != m]
+        assert best < 0.05 and best < min(others), (m, best, others)
+
+
+def test_moving_heads_are_lower_at_ten_seconds(v1_small):
+    job, traj, scene, frame = v1_small
+    rows = {}
+    for f in (150, 300):
+        img = frame(f)
+        for m in range(traj.models):
+            colour = np.asarray(scene.colours[m])
+            chroma = img / np.maximum(img.sum(axis=2, keepdims=True), 1e-6)
+            mask = np.linalg.norm(chroma - colour / colour.sum(), axis=2) < 0.04
+            (px, _), _ = scene.cameras[f].project(np.array([traj.lane_x[m], 0.0, 0.0]))
+            lane = mask[:, max(int(px) - 25, 0):int(px) + 25]
+            rows[f, m] = np.flatnonzero(lane.any(axis=1)).max()      # lowest coloured row
+    for m in range(traj.models):
+        assert rows[300, m] > rows[150, m] + 5, (m, rows[150, m], rows[300, m])
+
+
+def test_labels_are_drawn(v1_small):
+    job, traj, scene, frame = v1_small
+    raw = to_srgb8(frame(150))
+    labelled = raw.copy()
+    scene.overlay.draw(labelled, scene.cameras[150], 5.0, scene.distances(150))
+    header = scene.overlay.header
+    assert np.abs(labelled[:header].astype(int) - raw[:header]).mean() > 20    # shaded band
+    white = (labelled[:header] > 230).all(axis=2)
+    cam = scene.cameras[150]
+    px, _ = cam.project(np.stack([traj.lane_x, np.full(traj.models, cam.target[1]),
+                                  np.zeros(traj.models)], axis=-1))
+    for x in px[:, 0]:
+        assert white[:, max(int(x) - 10, 0):int(x) + 10].sum() > 10          # a label per lane
+    bottom = (labelled[-20:, :60] > 230).all(axis=2)
+    assert bottom.sum() > 10                                                  # the time
+
+
+def test_scalar_fallback_renders_the_same_scene(scalar_variant, v1_small):
+    job, traj, scene, frame = v1_small
+    small = Scene(job, traj, 96, 54)
+    renderer = FrameRenderer(scalar_variant, small.meshes(150), small.cameras[150], 1)
+    img = renderer.render(0)
+    assert img.shape == (54, 96, 3) and np.isfinite(img).all()
+    # the ground is dark, the lines bright, the sky (if any) light: a sane range of values
+    assert 0.02 < img.mean() < 0.8

@@ -1,0 +1,82 @@
+"""Meshes: templates, posing, the ground and its lines, exported files. No renderer needed."""
+
+import io
+
+import numpy as np
+import pytest
+import trimesh
+
+from scene.export import frame_mesh_bytes
+from scene.ground import LINE_SPACING, Track, lines_mesh
+from scene.pose import Poser, leg_points, model_dimensions
+from scene.templates import part_set
+from sim.model import Dimensions, ModelSpec
+from sim.simulate import sample_times, simulate
+
+
+@pytest.fixture(scope="module")
+def traj():
+    specs = [ModelSpec("A", 1.0, 0.0, lane_x=3.5), ModelSpec("D", 0.0, 1.0, lane_x=-3.5,
+                                                              dims=Dimensions(segments=9))]
+    return simulate(specs, sample_times(2.0, 15), 15)
+
+
+def test_templates_are_closed_meshes_with_normals():
+    parts = part_set(Dimensions())
+    for name in ("segment", "bone", "ball"):
+        t = getattr(parts, name)
+        mesh = trimesh.Trimesh(t.vertices, t.faces, process=False)
+        assert mesh.is_watertight, name
+        n = t.normals()
+        assert n.shape == t.vertices.shape and np.allclose(np.linalg.norm(n, axis=1), 1)
+    bone = parts.bone.vertices
+    assert bone[:, 0].min() == pytest.approx(0) and bone[:, 0].max() == pytest.approx(1)
+
+
+def test_pose_keeps_vertex_counts_and_follows_the_trajectory(traj):
+    poser = Poser(traj)
+    counts = {m.name: m.vertex_count for m in poser.meshes}
+    for f in (0, 7, traj.samples - 1):
+        posed = poser.pose(f)
+        assert {k: len(v) for k, v in posed.items()} == counts
+        for m in poser.meshes:
+            assert m.faces.max() < m.vertex_count and posed[m.name].dtype == np.float32
+    # the second model has 9 segments, its meshes are smaller
+    assert counts["1.body"] < counts["0.body"] and counts["1.legs"] < counts["0.legs"]
+    # segment centres: the mean of each segment's vertices is its body position
+    parts = part_set(model_dimensions(traj, 0))
+    vh, vs = len(parts.head.vertices), len(parts.segment.vertices)
+    body = poser.pose(5)["0.body"][vh:].reshape(-1, vs, 3).mean(axis=1)
+    assert np.abs(body - traj.body_position[0, 5, :21]).max() < 1e-4
+
+
+def test_leg_forward_kinematics_reaches_the_trajectory_feet(traj):
+    for m in range(traj.models):
+        n = traj.segments(m)
+        for f in (0, 11):
+            pts = leg_points(traj.body_position[m, f, :n], traj.body_forward[m, f, :n],
+                             traj.joint_angles[m, f, :n], model_dimensions(traj, m))
+            assert np.abs(pts[:, :, 3] - traj.foot_position[m, f, :n]).max() < 1e-9
+
+
+def test_ground_lines_every_ten_metres():
+    track = Track.covering(np.array([10.5, -10.5]), 7.0, y_max=57.0)
+    assert track.lines == tuple(LINE_SPACING * k for k in range(7))       # 0 .. 60 m
+    assert track.x_min == -14.0 and track.x_max == 14.0
+    v, f = lines_mesh(track)
+    assert len(v) == 4 * len(track.lines) and len(f) == 2 * len(track.lines)
+    centres = v.reshape(-1, 4, 3).mean(axis=1)
+    assert np.allclose(centres[:, 1], track.lines)
+    normals = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
+    assert np.all(normals[:, 2] > 0)                                        # facing up
+
+
+@pytest.mark.parametrize("fmt", ["glb", "ply"])
+def test_mesh_export(traj, fmt):
+    poser = Poser(traj)
+    posed = poser.pose(3)
+    parts = [(m.name, posed[m.name], m.faces, (200, 50, 20)) for m in poser.meshes]
+    data = frame_mesh_bytes(parts, fmt)
+    loaded = trimesh.load(io.BytesIO(data), file_type=fmt, force="mesh", process=False)
+    assert len(loaded.vertices) == sum(m.vertex_count for m in poser.meshes)
+    assert len(loaded.faces) == sum(len(m.faces) for m in poser.meshes)
