@@ -9,9 +9,11 @@ import time
 import traceback
 from pathlib import Path
 
-from .loader import JobFileError, load_job
 from render.backend import BackendError
 from render.video import VideoError
+
+from .executors import ExecutorError, Interrupted, RunOptions
+from .loader import JobFileError, load_job
 
 from .run import default_output, execute, summary_table
 
@@ -63,14 +65,20 @@ def _execute(args, pictures: bool) -> int:
     job = load_job(resolve_job_path(args.file), overrides)
     out_dir = Path(args.out) if args.out else default_output(job)
     started = time.perf_counter()
+    options = None
+    if pictures:
+        options = RunOptions(executor=args.executor, workers=args.workers, address=args.address,
+                             force=args.force)
     result = execute(job, out_dir, command=sys.argv, overrides=overrides, pictures=pictures,
-                     export_meshes=args.export_meshes)
+                     export_meshes=args.export_meshes, options=options)
     print(summary_table(result.metrics))
     made = result.pictures
     if made is not None:
-        per = made.timings["frames_s"] / max(made.rendered, 1)
-        print(f"rendered {made.rendered} frames ({made.variant}, {made.width}x{made.height}, "
-              f"{made.spp} spp) in {made.timings['frames_s']:.1f} s, {per:.2f} s/frame")
+        per = made.timings["frames_s"] / max(made.rendered + made.resumed, 1)
+        resumed = f", {made.resumed} kept from an earlier run" if made.resumed else ""
+        print(f"rendered {made.rendered} frames{resumed} ({made.variant}, "
+              f"{made.width}x{made.height}, {made.spp} spp) in {made.timings['frames_s']:.1f} s,"
+              f" {per:.2f} s/frame")
     print(f"wrote {out_dir}/ in {time.perf_counter() - started:.1f} s")
     return 0
 
@@ -93,6 +101,16 @@ def cmd_list(args) -> int:
         rel = path.relative_to(BUNDLED).with_suffix("")
         print(f"{str(rel):<28} {title}")
     return 0
+
+
+def positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number >= 1")
+    return value
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -132,6 +150,16 @@ def build_parser() -> argparse.ArgumentParser:
                    help="Mitsuba variant (same as --set render.variant=...)")
     p.add_argument("--quality", choices=("draft", "preview", "final"),
                    help="render preset (same as --set render.quality=...)")
+    p.add_argument("--workers", type=positive_int, metavar="N",
+                   help="render worker processes, each with one render thread "
+                   "(default: one per core)")
+    p.add_argument("--executor", choices=("local", "ray"), default="local",
+                   help="render on local worker processes (default) or on a Ray cluster")
+    p.add_argument("--address", metavar="ADDR",
+                   help="with --executor ray: the cluster to join (default: start a local "
+                   "Ray instance)")
+    p.add_argument("--force", action="store_true",
+                   help="render every frame again, even those an earlier run finished")
     p = sub.add_parser("list", help="list the bundled job files")
     p.set_defaults(func=cmd_list)
     return parser
@@ -145,9 +173,13 @@ def main(argv: list[str] | None = None) -> int:
         for line in exc.lines:
             print(f"error: {line}", file=sys.stderr)
         return EXIT_INVALID
-    except (BackendError, VideoError) as exc:
+    except (BackendError, VideoError, ExecutorError) as exc:
         print(f"mukade: {exc}", file=sys.stderr)
         return EXIT_FAILED
+    except Interrupted as exc:
+        print(f"mukade: {exc}; run the same command again to resume (finished frames are "
+              "kept; --force renders them again)", file=sys.stderr)
+        return 130
     except KeyboardInterrupt:
         print("mukade: interrupted", file=sys.stderr)
         return 130

@@ -12,6 +12,7 @@ import io
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 from importlib import metadata
@@ -34,6 +35,31 @@ def atomic_write(path: Path, data: bytes) -> None:
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+
+
+_TEMP = re.compile(r"^\..+\.tmp-(\d+)(\.[A-Za-z0-9]+)?$")
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def remove_stale_temporaries(root: Path) -> int:
+    """Delete temporary files that a killed run left behind (their writer is gone)."""
+    removed = 0
+    for folder in [root] + [p for p in root.iterdir() if p.is_dir() and not p.is_symlink()]:
+        for path in folder.iterdir():
+            match = _TEMP.match(path.name)
+            if match and path.is_file() and not _alive(int(match.group(1))):
+                path.unlink(missing_ok=True)
+                removed += 1
+    return removed
 
 
 def _json_safe(value: Any) -> Any:
@@ -60,6 +86,7 @@ class OutputDir:
 
     def prepare(self) -> None:
         self.root.mkdir(parents=True, exist_ok=True)
+        remove_stale_temporaries(self.root)
 
     def path(self, name: str) -> Path:
         return self.root / name

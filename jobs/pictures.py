@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import sys
 import time
+from pathlib import Path
 from collections import defaultdict
 from dataclasses import dataclass, field
 
@@ -17,8 +18,8 @@ import numpy as np
 from render import backend, composite, style
 from render.camera import track_cameras
 from render.composite import Lane, Overlay, to_srgb8
-from render.images import write_image
-from render.mitsuba_scene import FrameRenderer
+from render.images import read_image, write_image
+from render.mitsuba_scene import FrameRenderer, square_spp
 from render.progress import Progress
 from render.video import VideoWriter
 from scene.export import frame_mesh_bytes
@@ -26,7 +27,9 @@ from scene.ground import Track, ground_mesh, lines_mesh
 from scene.pose import Poser
 from sim.trajectory import Trajectory
 
+from .executors import Interrupted, RunOptions, frame_stream
 from .job import Job
+from .ledger import STATE_DIR, FrameLedger, frame_key_base
 from .outputs import OutputDir
 
 THUMB_WIDTH = 240
@@ -45,6 +48,7 @@ class PictureResult:
     rendered: int
     timings: dict = field(default_factory=dict)
     video: dict | None = None
+    resumed: int = 0
 
 
 class Scene:
@@ -104,12 +108,59 @@ def export_meshes(job: Job, traj: Trajectory, out: OutputDir, fmt: str, frames=N
     return len(frames)
 
 
+@dataclass(frozen=True)
+class RenderPlan:
+    """Everything a worker needs to render frames (pickled to worker processes and actors):
+    the job and its simulated trajectory, not the job file."""
+
+    job: Job
+    traj: Trajectory
+    variant: str
+    width: int
+    height: int
+    spp: int
+    raw_dir: str | None = None         # where linear EXR renders go (None: not kept)
+
+
+class FrameWorker:
+    """Owns one scene, built once; renders frames with a single render thread."""
+
+    def __init__(self, plan: RenderPlan):
+        self.plan = plan
+        self.scene = Scene(plan.job, plan.traj, plan.width, plan.height)
+        self.renderer = FrameRenderer(plan.variant, self.scene.meshes(0), self.scene.cameras[0],
+                                      plan.spp, threads=1)
+
+    def render(self, frames) -> list[tuple[int, np.ndarray, dict]]:
+        """[(sample, sRGB uint8 image without labels, stage timings)] for each sample."""
+        out = []
+        seed = self.plan.job.render.seed
+        for f in frames:
+            t0 = time.perf_counter()
+            posed = self.scene.poser.pose(f)
+            t1 = time.perf_counter()
+            self.renderer.update(posed, self.scene.cameras[f])
+            t2 = time.perf_counter()
+            linear = self.renderer.render(seed + f)
+            t3 = time.perf_counter()
+            if self.plan.raw_dir is not None:
+                write_image(Path(self.plan.raw_dir) / frame_name(f, "exr"), linear)
+            out.append((f, to_srgb8(linear), {"pose_s": t1 - t0, "update_s": t2 - t1,
+                                              "render_s": t3 - t2}))
+        return out
+
+
 def render_pictures(job: Job, traj: Trajectory, out: OutputDir, variant: str | None = None,
-                    log=sys.stderr) -> PictureResult:
-    """Render the run's frames and make its stills, figure, contact sheet and video."""
+                    log=sys.stderr, options: RunOptions | None = None) -> PictureResult:
+    """Render the run's frames and make its stills, figure, contact sheet and video.
+
+    Frames finished by an earlier run of the same job (same pixels' key) are read back instead
+    of rendered; ``options.force`` renders everything again."""
+    options = options or RunOptions()
     width, height, spp = job.render.resolved()
     variant = variant or backend.choose_variant(job.render.variant,
                                                 warn=lambda msg: print(msg, file=log))
+    spp = square_spp(spp)
     timings = defaultdict(float)
     clock = time.perf_counter()
     scene = Scene(job, traj, width, height)
@@ -124,61 +175,98 @@ def render_pictures(job: Job, traj: Trajectory, out: OutputDir, variant: str | N
         wanted |= set(range(n_frames))
     order = sorted(wanted)
 
-    renderer = FrameRenderer(variant, scene.meshes(order[0] if order else 0),
-                             scene.cameras[order[0] if order else 0], spp)
+    # where each sample's display image lives: frames/ (kept), else a cache under .mukade/
+    def primary(f: int) -> str:
+        if f < n_frames and job.render.frames:
+            return f"frames/{frame_name(f)}"
+        if f in still_frames:
+            return f"stills/{frame_name(f)}"
+        return f"{STATE_DIR}/frames/{frame_name(f)}"
+
+    def files_of(f: int) -> list[str]:
+        names = [primary(f)]
+        if job.render.keep_exr:
+            names.append(f"raw/{frame_name(f, 'exr')}")
+        return names
+
+    ledger = FrameLedger(out.root, frame_key_base(job, variant, width, height, spp))
+    if options.force:
+        ledger.forget()
+    ledger.load()
+    done = {f for f in order if ledger.done(f, files_of(f))}
+    todo = [f for f in order if f not in done]
+    plan = RenderPlan(job, traj, variant, width, height, spp,
+                      str(out.path("raw")) if job.render.keep_exr else None)
+    if done:
+        print(f"resuming: {len(done)} of {len(order)} frames are already rendered",
+              file=log)
     timings["setup_s"] = time.perf_counter() - clock
+
     video = None
     if job.video.enabled:
         video = VideoWriter(out.path("video.mp4"), width, height, job.job.fps,
                             crf=job.video.crf, preset=job.video.preset)
     stills: dict[int, np.ndarray] = {}
     thumbs: dict[int, np.ndarray] = {}
-    progress = Progress(len(order), f"rendering {variant}", stream=log)
-    frames_written = 0
+    label = f"rendering {variant}" + (f", {options.executor}" if options.executor != "local"
+                                      else "")
+    progress = Progress(len(order), label, stream=log)
+    finished = len(done)
+    stream = frame_stream(plan, todo, options.executor, options.workers, options.address)
+    rendered = (item for chunk in stream for item in chunk)
     try:
         for f in order:
             t0 = time.perf_counter()
-            posed = scene.poser.pose(f)
+            if f in done:
+                display = (read_image(out.path(primary(f)))[..., :3] * 255.0 + 0.5
+                           ).astype(np.uint8)
+            else:
+                got, display, stage = next(rendered)
+                assert got == f, (got, f)
+                for key, dt in stage.items():
+                    timings[key] += dt
+                if job.render.labels:
+                    scene.overlay.draw(display, scene.cameras[f], float(traj.time[f]),
+                                       scene.distances(f))
             t1 = time.perf_counter()
-            renderer.update(posed, scene.cameras[f])
-            t2 = time.perf_counter()
-            linear = renderer.render(job.render.seed + f)
-            t3 = time.perf_counter()
-            display = to_srgb8(linear)
-            if job.render.labels:
-                scene.overlay.draw(display, scene.cameras[f], float(traj.time[f]),
-                                   scene.distances(f))
-            t4 = time.perf_counter()
-            if job.render.keep_exr:
-                write_image(out.path(f"raw/{frame_name(f, 'exr')}"), linear)
-            if job.render.frames and f < n_frames:
-                write_image(out.path(f"frames/{frame_name(f)}"), display)
-                frames_written += 1
+            if f not in done:
+                write_image(out.path(primary(f)), display)
+                ledger.record(f, {name: None for name in files_of(f)})
+                finished += 1
             if f in still_frames:
-                stills[f] = display.copy()
-                write_image(out.path(f"stills/{frame_name(f)}"), display)
+                stills[f] = display
+                if primary(f) != f"stills/{frame_name(f)}":
+                    write_image(out.path(f"stills/{frame_name(f)}"), display)
                 out.record(f"stills/{frame_name(f)}")
             if f in sheet:
                 thumbs[f] = composite.downscale(display, THUMB_WIDTH)
-            t5 = time.perf_counter()
+            t2 = time.perf_counter()
             if video is not None and f < n_frames:
                 video.write(display)
-            t6 = time.perf_counter()
-            for key, dt in (("pose", t1 - t0), ("update", t2 - t1), ("render", t3 - t2),
-                            ("composite", t4 - t3), ("write", t5 - t4), ("encode", t6 - t5)):
-                timings[f"{key}_s"] += dt
+            t3 = time.perf_counter()
+            timings["composite_write_s"] += t2 - t0
+            timings["encode_s"] += t3 - t2
             progress.update()
-    except BaseException:
+    except KeyboardInterrupt:
+        progress.finish()
         if video is not None:
             video.abort()
+        stream.close()
+        raise Interrupted(finished, len(order)) from None
+    except BaseException:
+        progress.finish()
+        if video is not None:
+            video.abort()
+        stream.close()
         raise
     timings["frames_s"] = progress.finish()
-    if frames_written:
-        out.record_group("frames/", frames_written, "display frames, frame_NNNNN.png")
+    if job.render.frames:
+        out.record_group("frames/", n_frames, "display frames, frame_NNNNN.png")
     if job.render.keep_exr:
         out.record_group("raw/", len(order), "linear renders, frame_NNNNN.exr")
-    result = PictureResult(variant=variant, width=width, height=height, spp=renderer.spp,
-                           rendered=len(order), timings=dict(timings))
+    result = PictureResult(variant=variant, width=width, height=height, spp=spp,
+                           rendered=len(todo), timings=dict(timings))
+    result.resumed = len(done)
     if video is not None:
         t0 = time.perf_counter()
         result.video = video.close()
@@ -196,5 +284,10 @@ def render_pictures(job: Job, traj: Trajectory, out: OutputDir, variant: str | N
                                             [f"t = {traj.time[f]:.1f} s" for f in sheet])
         write_image(out.path("contact_sheet.png"), sheet_img)
         out.record("contact_sheet.png")
+    cache = out.path(f"{STATE_DIR}/frames")
+    if cache.exists():
+        for path in cache.iterdir():
+            path.unlink()
+        cache.rmdir()
     result.timings["total_s"] = time.perf_counter() - clock
     return result

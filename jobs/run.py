@@ -44,11 +44,13 @@ def simulate_job(job: Job) -> Trajectory:
 
 def execute(job: Job, out_dir: Path, *, command: list[str] | None = None,
             overrides: list[str] | None = None, pictures: bool = False,
-            export_meshes: str | None = None, log: TextIO = sys.stderr) -> RunResult:
+            export_meshes: str | None = None, log: TextIO = sys.stderr,
+            options=None) -> RunResult:
     """Simulate ``job`` and write its files into ``out_dir``; the manifest is written last.
 
     pictures : also render frames, stills, figure, contact sheet and video (``mukade run``).
     export_meshes : 'glb' or 'ply' to write every frame's meshes too.
+    options : a :class:`jobs.pictures.RunOptions` (executor, workers, force).
     """
     started = _now()
     clock = time.perf_counter()
@@ -78,11 +80,12 @@ def execute(job: Job, out_dir: Path, *, command: list[str] | None = None,
             pics.export_meshes(job, traj, out, export_meshes, log=log)
             timings["export_meshes_s"] = time.perf_counter() - t0
         if pictures:
-            made = pics.render_pictures(job, traj, out, log=log)
+            made = pics.render_pictures(job, traj, out, log=log, options=options)
             result.pictures = made
             width, height, spp = made.width, made.height, made.spp
             render_info = {"variant": made.variant, "width": width, "height": height,
                            "spp": spp, "frames_rendered": made.rendered,
+                           "frames_resumed": made.resumed,
                            "timings": made.timings, "video": made.video}
             timings["pictures_s"] = made.timings["total_s"]
     timings["total_s"] = time.perf_counter() - clock

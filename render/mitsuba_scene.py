@@ -79,10 +79,16 @@ class FrameRenderer:
     meshes : list of (name, faces (T, 3) int, first vertices (V, 3), linear RGB colour)
     """
 
-    def __init__(self, variant: str, meshes, camera: Camera, spp: int):
+    def __init__(self, variant: str, meshes, camera: Camera, spp: int,
+                 threads: int | None = None):
+        """threads : render threads of a CPU variant (None: drjit's default, all cores). One
+        thread renders bit for bit the same image every time; more may differ in the last
+        bits, as the order of accumulation varies."""
         self.variant = variant
         self.mi = mi = load_mitsuba(variant)
         self.dr = __import__("drjit")
+        if threads is not None and variant.startswith("llvm"):
+            self.dr.set_thread_count(threads)
         self.jit = not variant.startswith("scalar")
         self.width, self.height = camera.width, camera.height
         self.spp = square_spp(spp)

@@ -1,0 +1,196 @@
+"""Who renders the frames: this process, a pool of local worker processes, or Ray actors.
+
+Every executor runs long-lived workers, each owning one Mitsuba scene built once (a
+:class:`~jobs.pictures.FrameWorker` with one render thread), hands them contiguous chunks of
+frames, and yields the finished chunks back *in order*, so the caller can composite and encode
+as the frames arrive. At most ``2 * workers`` chunks are in flight, so memory stays bounded.
+
+Frames are identical whichever executor and however many workers render them: each frame has its
+own seed and each worker renders with a single thread (drjit's multi-threaded accumulation can
+change the last bits of a pixel from run to run).
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing
+import os
+from collections import deque
+from dataclasses import dataclass
+from concurrent.futures import ProcessPoolExecutor
+from typing import Iterator
+
+EXECUTORS = ("local", "ray")
+
+
+@dataclass
+class RunOptions:
+    """How to render: executor ('local' or 'ray'), worker count (None: one per core), Ray
+    address, and whether to render every frame again (``force``)."""
+
+    executor: str = "local"
+    workers: int | None = None
+    address: str | None = None
+    force: bool = False
+
+
+class Interrupted(Exception):
+    """The run was stopped (Ctrl-C); finished frames are kept for a resume."""
+
+    def __init__(self, done: int, total: int):
+        self.done, self.total = done, total
+        super().__init__(f"interrupted after {done} of {total} frames")
+
+
+class ExecutorError(RuntimeError):
+    pass
+
+
+def usable_cores() -> int:
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:                      # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def chunked(samples: list[int], workers: int, most: int = 12) -> list[list[int]]:
+    """Contiguous chunks, a few per worker, of at most ``most`` frames."""
+    if not samples:
+        return []
+    size = max(1, min(most, math.ceil(len(samples) / (4 * workers))))
+    return [samples[i:i + size] for i in range(0, len(samples), size)]
+
+
+# --- local processes --------------------------------------------------------------------
+
+_worker = None
+
+
+def die_with_parent() -> None:
+    """Make this worker process end when its parent does, even if the parent is killed
+    (Linux: PR_SET_DEATHSIG; elsewhere a watchdog thread)."""
+    parent = os.getppid()
+    try:
+        import ctypes
+        import signal
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        if libc.prctl(1, signal.SIGKILL, 0, 0, 0) == 0:      # PR_SET_PDEATHSIG = 1
+            if os.getppid() != parent:                          # died in between
+                os._exit(1)
+            return
+    except (OSError, AttributeError):
+        pass
+    import threading
+    import time
+
+    def watch():
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(1)
+    threading.Thread(target=watch, daemon=True).start()
+
+
+def _init_worker(plan) -> None:
+    global _worker
+    die_with_parent()
+    # a Ctrl-C at the terminal goes to the parent only, which then stops the workers: Mitsuba
+    # answers SIGINT by cutting a render short, which must never pass for a finished frame
+    os.setpgrp()
+    from .pictures import FrameWorker
+    _worker = FrameWorker(plan)
+
+
+def _render_chunk(frames):
+    return _worker.render(frames)
+
+
+def _in_order(submit, chunks, window: int) -> Iterator[list]:
+    pending: deque = deque()
+    todo = iter(chunks)
+    for chunk in todo:
+        pending.append(submit(chunk))
+        if len(pending) >= window:
+            break
+    while pending:
+        yield pending.popleft()
+        for chunk in todo:
+            pending.append(submit(chunk))
+            break
+
+
+def run_local(plan, chunks, workers: int) -> Iterator[list]:
+    """``workers`` local processes (spawned, so no drjit state is inherited). Even one worker
+    is a process of its own: this process never renders, so a Ctrl-C here cannot cut a frame
+    short."""
+    pool = ProcessPoolExecutor(max_workers=max(1, workers),
+                               mp_context=multiprocessing.get_context("spawn"),
+                               initializer=_init_worker, initargs=(plan,))
+    try:
+        for future in _in_order(lambda c: pool.submit(_render_chunk, c), chunks, 2 * workers):
+            yield future.result()
+    except BaseException:
+        for proc in list(getattr(pool, "_processes", {}).values()):
+            proc.terminate()
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
+
+
+# --- Ray ----------------------------------------------------------------------------------
+
+def _ray():
+    try:
+        import ray
+    except ImportError:
+        raise ExecutorError("the Ray executor needs Ray: pip install 'mukade[ray]' "
+                            "(or pip install 'ray>=2.9')") from None
+    return ray
+
+
+def run_ray(plan, chunks, workers: int, address: str | None = None) -> Iterator[list]:
+    """Ray actors, one per worker, each with one CPU; Ray restarts a lost actor and retries
+    its chunk (``max_restarts``, ``max_task_retries``)."""
+    ray = _ray()
+    started_here = False
+    if not ray.is_initialized():
+        try:
+            ray.init(address=address, include_dashboard=False, log_to_driver=False,
+                     ignore_reinit_error=True)
+        except Exception as exc:
+            raise ExecutorError(f"cannot connect to Ray at {address or 'a new local instance'}"
+                                f": {exc}") from None
+        started_here = True
+
+    @ray.remote(num_cpus=1, max_restarts=2, max_task_retries=2)
+    class RenderActor:
+        def __init__(self, plan_ref):
+            from jobs.pictures import FrameWorker
+            self.worker = FrameWorker(plan_ref)
+
+        def render(self, frames):
+            return self.worker.render(frames)
+
+    plan_ref = ray.put(plan)
+    actors = [RenderActor.remote(plan_ref) for _ in range(max(1, workers))]
+    turn = iter(range(1 << 62))
+    try:
+        for ref in _in_order(lambda c: actors[next(turn) % len(actors)].render.remote(c),
+                             chunks, 2 * len(actors)):
+            yield ray.get(ref)
+    finally:
+        for actor in actors:
+            ray.kill(actor)
+        if started_here and address is None:
+            ray.shutdown()
+
+
+def frame_stream(plan, samples: list[int], executor: str = "local", workers: int | None = None,
+                 address: str | None = None) -> Iterator[list]:
+    """Chunks of rendered frames, in order: each a list of (sample, sRGB image, timings)."""
+    workers = workers or usable_cores()
+    chunks = chunked(samples, workers)
+    if executor == "ray":
+        return run_ray(plan, chunks, workers, address)
+    if executor == "local":
+        return run_local(plan, chunks, workers)
+    raise ExecutorError(f"executor {executor!r}; expected one of {', '.join(EXECUTORS)}")

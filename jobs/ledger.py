@@ -1,0 +1,124 @@
+"""Resumable runs: a record of every finished frame, keyed by what decides its pixels.
+
+``<out>/.mukade/frames.jsonl`` gets one line per finished sample, appended after the sample's
+files got their final names: the sample, its key, and each file's SHA-256. A sample counts as
+done on a later run only if its key is the same (same job content as far as pixels go, same
+frame, same renderer settings and variant, same package versions and code) and every file it
+lists is still there with the same hash. Anything else is rendered again. A line cut short by
+a crash is ignored.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import json
+import os
+from importlib import metadata
+from pathlib import Path
+
+from .job import Job
+
+STATE_DIR = ".mukade"
+LEDGER = "frames.jsonl"
+#: the job's settings that do not change a frame's pixels
+NOT_PIXELS = {"job": ("name", "title"), "render": ("frames", "keep_exr"),
+              "stills": None, "video": None}
+CODE_DIRS = ("sim", "scene", "render")
+CODE_FILES = ("jobs/pictures.py", "jobs/job.py")
+
+
+@functools.lru_cache(maxsize=1)
+def code_version() -> str:
+    """A hash of the source that renders frames (so stale frames are re-rendered)."""
+    top = Path(__file__).resolve().parent.parent
+    digest = hashlib.sha256()
+    paths = [p for d in CODE_DIRS for p in sorted((top / d).glob("*.py"))]
+    paths += [top / f for f in CODE_FILES]
+    for path in paths:
+        digest.update(path.name.encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def pixel_settings(job: Job) -> dict:
+    """The resolved job without what does not affect a frame's pixels."""
+    settings = job.to_dict()
+    for section, keys in NOT_PIXELS.items():
+        if keys is None:
+            settings.pop(section, None)
+        else:
+            for key in keys:
+                settings.get(section, {}).pop(key, None)
+    return settings
+
+
+def frame_key_base(job: Job, variant: str, width: int, height: int, spp: int) -> str:
+    versions = {}
+    for name in ("mitsuba", "drjit", "numpy", "OpenImageIO", "trimesh"):
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = None
+    material = {"settings": pixel_settings(job), "variant": variant,
+                "image": [width, height, spp], "versions": versions, "code": code_version()}
+    return hashlib.sha256(json.dumps(material, sort_keys=True).encode()).hexdigest()
+
+
+def _sha(path: Path) -> str | None:
+    try:
+        return hashlib.sha256(path.read_bytes()).hexdigest()
+    except OSError:
+        return None
+
+
+class FrameLedger:
+    def __init__(self, root: Path, key_base: str):
+        self.root = Path(root)
+        self.key_base = key_base
+        self.path = self.root / STATE_DIR / LEDGER
+        self.entries: dict[int, dict] = {}
+
+    def key(self, sample: int) -> str:
+        return hashlib.sha256(f"{self.key_base}:{sample}".encode()).hexdigest()[:32]
+
+    def load(self) -> None:
+        self.entries = {}
+        try:
+            lines = self.path.read_text(encoding="utf-8").splitlines()
+        except (OSError, UnicodeDecodeError):
+            return
+        for line in lines:
+            try:
+                entry = json.loads(line)
+                self.entries[int(entry["sample"])] = entry
+            except (ValueError, KeyError, TypeError):
+                continue                       # a line cut short by a crash
+
+    def done(self, sample: int, files: list[str]) -> bool:
+        """Is ``sample`` finished, with exactly these files, all intact?"""
+        entry = self.entries.get(sample)
+        if not entry or entry.get("key") != self.key(sample):
+            return False
+        recorded = entry.get("files", {})
+        if set(recorded) != set(files):
+            return False
+        return all(_sha(self.root / name) == sha for name, sha in recorded.items())
+
+    def record(self, sample: int, files: dict[str, bytes | None]) -> None:
+        """Note ``sample`` as finished; ``files`` maps each of its files to its bytes (or None
+        to read them back)."""
+        hashes = {name: (hashlib.sha256(data).hexdigest() if data is not None
+                         else _sha(self.root / name)) for name, data in files.items()}
+        entry = {"sample": sample, "key": self.key(sample), "files": hashes}
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        with open(self.path, "a", encoding="utf-8") as fh:
+            fh.write(json.dumps(entry) + "\n")
+            fh.flush()
+            os.fsync(fh.fileno())
+        self.entries[sample] = entry
+
+    def forget(self) -> None:
+        """--force: every frame is rendered again."""
+        self.entries = {}
+        self.path.unlink(missing_ok=True)
