@@ -15,7 +15,7 @@ from render.video import VideoError
 from .executors import ExecutorError, Interrupted, RunOptions
 from .loader import JobFileError, load_job
 
-from .run import default_output, execute, summary_table
+from .run import default_output, execute, summary_table, sweep_summary
 
 BUNDLED = Path(__file__).resolve().parent
 EXIT_INVALID = 2
@@ -46,8 +46,10 @@ def cmd_validate(args) -> int:
                 print(f"error: {line}", file=sys.stderr)
             status = EXIT_INVALID
             continue
-        print(f"ok: {text}: job '{job.name}', {len(job.models)} model(s), "
-              f"{job.job.duration:g} s at {job.job.fps} fps ({job.job.frames} frames)")
+        what = (f"a sweep of {job.sweep.count} simulations" if job.sweep is not None
+                else f"{len(job.models)} model(s)")
+        print(f"ok: {text}: job '{job.name}', {what}, {job.job.duration:g} s at "
+              f"{job.job.fps} fps ({job.job.frames} frames)")
     return status
 
 
@@ -65,13 +67,16 @@ def _execute(args, pictures: bool) -> int:
     job = load_job(resolve_job_path(args.file), overrides)
     out_dir = Path(args.out) if args.out else default_output(job)
     started = time.perf_counter()
-    options = None
+    options = RunOptions(workers=args.workers)
     if pictures:
         options = RunOptions(executor=args.executor, workers=args.workers, address=args.address,
                              force=args.force)
     result = execute(job, out_dir, command=sys.argv, overrides=overrides, pictures=pictures,
                      export_meshes=args.export_meshes, options=options)
-    print(summary_table(result.metrics))
+    if job.sweep is not None:
+        print(sweep_summary(result.metrics["sweep"]))
+    else:
+        print(summary_table(result.metrics))
     made = result.pictures
     if made is not None:
         per = made.timings["frames_s"] / max(made.rendered + made.resumed, 1)
@@ -135,6 +140,9 @@ def build_parser() -> argparse.ArgumentParser:
                        "--set models[0].walk=0.5 (repeatable)")
         p.add_argument("--export-meshes", choices=("glb", "ply"), metavar="FORMAT",
                        help="also write every frame's meshes to meshes/ (glb or ply)")
+        p.add_argument("--workers", type=positive_int, metavar="N",
+                       help="worker processes for frames (each with one render thread) and "
+                       "for sweeps (default: one per core)")
         p.set_defaults(func=func)
         return p
 
@@ -150,9 +158,6 @@ def build_parser() -> argparse.ArgumentParser:
                    help="Mitsuba variant (same as --set render.variant=...)")
     p.add_argument("--quality", choices=("draft", "preview", "final"),
                    help="render preset (same as --set render.quality=...)")
-    p.add_argument("--workers", type=positive_int, metavar="N",
-                   help="render worker processes, each with one render thread "
-                   "(default: one per core)")
     p.add_argument("--executor", choices=("local", "ray"), default="local",
                    help="render on local worker processes (default) or on a Ray cluster")
     p.add_argument("--address", metavar="ADDR",

@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 import multiprocessing
 import os
+import socket
 from collections import deque
 from dataclasses import dataclass
 from concurrent.futures import ProcessPoolExecutor
@@ -147,19 +148,44 @@ def _ray():
     return ray
 
 
-def run_ray(plan, chunks, workers: int, address: str | None = None) -> Iterator[list]:
+def _reachable(address: str, timeout: float = 5.0) -> str | None:
+    """Why a Ray head at host:port cannot be reached, or None if it answers."""
+    if address in ("auto", "local") or address.startswith("ray://"):
+        return None
+    host, _, port = address.rpartition(":")
+    try:
+        with socket.create_connection((host or "127.0.0.1", int(port)), timeout=timeout):
+            return None
+    except ValueError:
+        return f"{address!r} is not host:port"
+    except OSError as exc:
+        return exc.strerror or str(exc)
+
+
+def connect_ray(address: str | None = None) -> bool:
+    """Join the Ray cluster at ``address`` (None: start a local instance, unless this process
+    is already connected). Returns whether this call started the connection."""
+    ray = _ray()
+    if ray.is_initialized():
+        return False
+    if address is not None:
+        why = _reachable(address)
+        if why:
+            raise ExecutorError(f"cannot connect to Ray at {address}: {why}; expected the "
+                                "address of a running head node (ray start --head)")
+    try:
+        ray.init(address=address, include_dashboard=False, log_to_driver=False)
+    except Exception as exc:
+        raise ExecutorError(f"cannot connect to Ray at {address or 'a new local instance'}: "
+                            f"{exc}") from None
+    return True
+
+
+def run_ray(plan, chunks, workers: int, address: str | None = None,
+            started_here: bool = False) -> Iterator[list]:
     """Ray actors, one per worker, each with one CPU; Ray restarts a lost actor and retries
     its chunk (``max_restarts``, ``max_task_retries``)."""
     ray = _ray()
-    started_here = False
-    if not ray.is_initialized():
-        try:
-            ray.init(address=address, include_dashboard=False, log_to_driver=False,
-                     ignore_reinit_error=True)
-        except Exception as exc:
-            raise ExecutorError(f"cannot connect to Ray at {address or 'a new local instance'}"
-                                f": {exc}") from None
-        started_here = True
 
     @ray.remote(num_cpus=1, max_restarts=2, max_task_retries=2)
     class RenderActor:
@@ -190,7 +216,8 @@ def frame_stream(plan, samples: list[int], executor: str = "local", workers: int
     workers = workers or usable_cores()
     chunks = chunked(samples, workers)
     if executor == "ray":
-        return run_ray(plan, chunks, workers, address)
+        started = connect_ray(address)                 # fail now, before any file is opened
+        return run_ray(plan, chunks, workers, address, started)
     if executor == "local":
         return run_local(plan, chunks, workers)
     raise ExecutorError(f"executor {executor!r}; expected one of {', '.join(EXECUTORS)}")

@@ -12,8 +12,8 @@ from typing import Any
 
 from sim.model import Dimensions, GaitSettings, IKSettings, ModelSpec
 
-from .schema import (Problems, choice, flag, join, keys_of, num, numbers, read_section, show,
-                     text, unknown_keys)
+from .schema import (Number, Problems, choice, flag, join, keys_of, num, numbers, read_section,
+                     show, suggest, text, unknown_keys)
 
 SAFE_NAME = r"[A-Za-z0-9][A-Za-z0-9._-]{0,63}"
 SAFE_NAME_WORDS = "a name of 1 to 64 letters, digits, '.', '_' or '-' that starts with a letter or digit"
@@ -167,6 +167,41 @@ class ModelEntry:
 
 
 MODEL_TABLES = ("gait", "body")
+SWEEP_KEYS = ("walk", "undulation", "points", "vary", "best")
+SWEEP_LIMIT = 20_000          # combinations in one sweep
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A sweep: many models simulated (not drawn side by side), one per combination.
+
+    grid : walk x undulation values (both axes given), or
+    points : explicit (walk, undulation) pairs;
+    vary : further model settings and their values, e.g. (("gait.cycle_speed", (1.0, 2.0)),);
+    best : how many of the fastest mixes ``mukade run`` renders side by side (0: none).
+    """
+
+    walk: tuple[float, ...]
+    undulation: tuple[float, ...]
+    points: tuple[tuple[float, float], ...]
+    vary: tuple[tuple[str, tuple], ...]
+    best: int
+
+    def mixes(self) -> list[tuple[float, float]]:
+        if self.points:
+            return list(self.points)
+        return [(w, u) for w in self.walk for u in self.undulation]
+
+    def variations(self) -> list[dict[str, Any]]:
+        """Every combination of the ``vary`` settings ({path: value}); [{}] if none."""
+        combos: list[dict[str, Any]] = [{}]
+        for path, values in self.vary:
+            combos = [dict(c, **{path: v}) for c in combos for v in values]
+        return combos
+
+    @property
+    def count(self) -> int:
+        return len(self.mixes()) * len(self.variations())
 
 
 @dataclass(frozen=True)
@@ -181,6 +216,7 @@ class Job:
     stills: Stills
     video: Video
     models: tuple[ModelEntry, ...]
+    sweep: Sweep | None = None
     source: str | None = None
 
     @property
@@ -192,12 +228,32 @@ class Job:
         travel direction pointing down the picture, the models read left to right A, B, C..."""
         return ((len(self.models) - 1) / 2.0 - index) * self.lanes.spacing
 
-    def model_specs(self) -> list[ModelSpec]:
+    def model_specs(self, entries=None) -> list[ModelSpec]:
+        """The simulator's view of the models (default: the job's [[models]])."""
+        entries = self.models if entries is None else entries
         ik = IKSettings(iterations=self.ik.iterations, tolerance=self.ik.tolerance)
+        centre = (len(entries) - 1) / 2.0
         return [ModelSpec(label=m.label, walk=m.walk, undulation=m.undulation,
-                          lane_x=self.lane_x(i), gait=m.gait.settings(),
+                          lane_x=(centre - i) * self.lanes.spacing, gait=m.gait.settings(),
                           dims=m.body.dimensions(), ik=ik)
-                for i, m in enumerate(self.models)]
+                for i, m in enumerate(entries)]
+
+    def sweep_models(self) -> list[ModelEntry]:
+        """One model per combination of the sweep, in the order of the sweep's table."""
+        out = []
+        for variation in self.sweep.variations():
+            gait, body = self.gait, self.body
+            for path, value in variation.items():
+                table, key = path.split(".")
+                if table == "gait":
+                    gait = replace(gait, **{key: value})
+                else:
+                    body = replace(body, **{key: value})
+            suffix = "".join(f" {p.split('.')[1]}={v:g}" for p, v in variation.items())
+            for w, u in self.sweep.mixes():
+                out.append(ModelEntry(label=f"w{w:g} u{u:g}{suffix}", walk=w, undulation=u,
+                                      gait=gait, body=body))
+        return out
 
     def to_dict(self) -> dict[str, Any]:
         """The resolved job (every default filled in, per-model settings merged)."""
@@ -210,14 +266,16 @@ class Job:
                 return [clean(v) for v in value]
             return value
         out = {f.name: asdict(getattr(self, f.name)) for f in fields(self)
-               if f.name not in ("models", "source")}
+               if f.name not in ("models", "source", "sweep")}
         out["models"] = [asdict(m) for m in self.models]
+        if self.sweep is not None:
+            out["sweep"] = asdict(self.sweep)
         return clean(out)
 
 
 SECTIONS = {"job": JobInfo, "gait": Gait, "body": Body, "ik": IK, "lanes": Lanes,
             "render": Render, "camera": CameraSettings, "stills": Stills, "video": Video}
-TOP_LEVEL = tuple(SECTIONS) + ("models",)
+TOP_LEVEL = tuple(SECTIONS) + ("models", "sweep")
 
 
 def validate(raw: dict, source: str | None = None) -> tuple[Job | None, Problems]:
@@ -229,10 +287,18 @@ def validate(raw: dict, source: str | None = None) -> tuple[Job | None, Problems
     sections = {key: read_section(cls, raw.get(key), key, problems)
                 if key in raw or key != "job" else None
                 for key, cls in SECTIONS.items()}
-    models = _read_models(raw.get("models"), sections, problems)
+    sweep = None
+    if "sweep" in raw:
+        sweep = _read_sweep(raw["sweep"], sections, problems)
+        models = ()
+        if "models" in raw:
+            problems.add("models", "a sweep job makes its own models; expected no [[models]] "
+                         "beside [sweep] (remove one of them)")
+    else:
+        models = _read_models(raw.get("models"), sections, problems)
     if problems:
         return None, problems
-    job = Job(models=models, source=source, **sections)
+    job = Job(models=models, sweep=sweep, source=source, **sections)
     _cross_checks(job, problems)
     return (None if problems else job), problems
 
@@ -277,6 +343,120 @@ def _read_models(items, sections, problems: Problems) -> tuple[ModelEntry, ...]:
     return tuple(out)
 
 
+def _read_axis(value, path: str, problems: Problems, lo=None, hi=None) -> tuple | None:
+    """An axis: an array of numbers, or a table {from, to, step} (``to`` included)."""
+    item = Number(lo=lo, hi=hi)
+    if isinstance(value, dict):
+        unknown_keys(value, ("from", "to", "step"), path, problems)
+        got = {}
+        for key in ("from", "to", "step"):
+            if key not in value:
+                problems.add(join(path, key), f"required key is missing; expected "
+                             f"{item.expect() if key != 'step' else 'a number > 0'}")
+                continue
+            spec = Number(lo=0, lo_open=True) if key == "step" else item
+            v, why = spec.read(value[key])
+            if why:
+                problems.add(join(path, key), f"{why}; expected {spec.expect()}")
+            else:
+                got[key] = v
+        if len(got) < 3:
+            return None
+        if got["to"] < got["from"]:
+            problems.add(join(path, "to"), f"{got['to']:g} is below from = {got['from']:g}; "
+                         "expected to >= from")
+            return None
+        count = int(math.floor((got["to"] - got["from"]) / got["step"] + 1e-9)) + 1
+        if count > 1001:
+            problems.add(path, f"{count} values is over the limit; expected at most 1001")
+            return None
+        return tuple(round(got["from"] + k * got["step"], 10) for k in range(count))
+    if isinstance(value, list) and value:
+        out = []
+        for i, v in enumerate(value):
+            got, why = item.read(v)
+            if why:
+                problems.add(join(path, i), f"{why}; expected {item.expect()}")
+                return None
+            out.append(got)
+        return tuple(out)
+    problems.add(path, f"{show(value)} is not an axis; expected an array of numbers or a table "
+                 "{from = ..., to = ..., step = ...}")
+    return None
+
+
+def _read_sweep(raw, sections, problems: Problems) -> Sweep | None:
+    if not isinstance(raw, dict):
+        problems.add("sweep", f"{show(raw)} is not a table; expected [sweep] with walk and "
+                     "undulation axes, or points")
+        return None
+    unknown_keys(raw, SWEEP_KEYS, "sweep", problems)
+    before = len(problems.items)
+    walk = undulation = ()
+    points: tuple = ()
+    if "points" in raw:
+        if "walk" in raw or "undulation" in raw:
+            problems.add("sweep.points", "points and walk/undulation axes exclude each other; "
+                         "expected one of them")
+        pts = raw["points"]
+        if not isinstance(pts, list) or not pts or not all(
+                isinstance(p, list) and len(p) == 2 for p in pts):
+            problems.add("sweep.points", f"{show(pts)} is not a list of pairs; expected "
+                         "[[walk, undulation], ...]")
+        else:
+            unit = Number(lo=0, hi=1)
+            parsed = []
+            for i, pair in enumerate(pts):
+                vals = [unit.read(v) for v in pair]
+                bad = [why for _, why in vals if why]
+                if bad:
+                    problems.add(f"sweep.points[{i}]", f"{bad[0]}; expected {unit.expect()}")
+                else:
+                    parsed.append(tuple(v for v, _ in vals))
+            points = tuple(parsed)
+    else:
+        for key in ("walk", "undulation"):
+            if key not in raw:
+                problems.add(join("sweep", key), "required key is missing; expected an array "
+                             "of weights or {from = 0, to = 1, step = 0.05}")
+        walk = _read_axis(raw.get("walk", [0.0]), "sweep.walk", problems, 0, 1) or ()
+        undulation = _read_axis(raw.get("undulation", [0.0]), "sweep.undulation", problems,
+                                0, 1) or ()
+    vary = []
+    for table, cls in (("gait", Gait), ("body", Body)):
+        spec = raw.get("vary", {}).get(table, {}) if isinstance(raw.get("vary"), dict) else {}
+        for key, values in (spec.items() if isinstance(spec, dict) else ()):
+            path = f"sweep.vary.{table}.{key}"
+            if key not in keys_of(cls):
+                problems.add(path, f"unknown key{suggest(key, keys_of(cls))}; expected one of "
+                             f"the [{table}] keys")
+                continue
+            if not isinstance(values, list) or not values:
+                problems.add(path, f"{show(values)} is not an array; expected the values to "
+                             "try, e.g. [1.0, 2.0]")
+                continue
+            good = []
+            for i, v in enumerate(values):
+                got = read_section(cls, {key: v}, f"sweep.vary.{table}", problems,
+                                   base=sections.get(table) or cls())
+                if got is not None:
+                    good.append(getattr(got, key))
+            vary.append((f"{table}.{key}", tuple(good)))
+    if isinstance(raw.get("vary"), dict):
+        unknown_keys(raw["vary"], ("gait", "body"), "sweep.vary", problems)
+    best, why = Number(lo=0, hi=LIMITS["models"], integer=True).read(raw.get("best", 0))
+    if why:
+        problems.add("sweep.best", f"{why}; expected an integer in [0, {LIMITS['models']}]")
+    if len(problems.items) > before:
+        return None
+    sweep = Sweep(walk=walk, undulation=undulation, points=points, vary=tuple(vary), best=best)
+    if sweep.count > SWEEP_LIMIT:
+        problems.add("sweep", f"{sweep.count} combinations is over the limit; expected at most "
+                     f"{SWEEP_LIMIT}")
+        return None
+    return sweep
+
+
 def _cross_checks(job: Job, problems: Problems) -> None:
     if job.job.frames > LIMITS["frames"]:
         problems.add("job", f"duration {job.job.duration:g} s at {job.job.fps} fps is "
@@ -298,6 +478,14 @@ def _cross_checks(job: Job, problems: Problems) -> None:
             problems.add(f"stills.times[{i}]", f"{t:g} is after the end of the run; expected "
                          f"times in [0, {job.job.duration:g}] (job.duration)")
     reported = set()
+    if job.sweep is not None:
+        for entry in {(m.gait, m.body): m for m in job.sweep_models()}.values():
+            why = entry.body.dimensions().reach_problem(entry.gait.swing_height)
+            if why and "sweep" not in reported:
+                reported.add("sweep")
+                problems.add("sweep.vary" if job.sweep.vary else "body",
+                             f"the legs cannot stand: {why}; expected longer femur and tibia, "
+                             "a lower body or a shorter reach")
     for i, m in enumerate(job.models):
         why = m.body.dimensions().reach_problem(m.gait.swing_height)
         # a problem of the job-wide [body] is reported once, at "body"
@@ -313,5 +501,6 @@ def section_keys() -> dict[str, list[str]]:
     """Every key of the format, by table (for documentation checks)."""
     out = {name: list(keys_of(cls)) for name, cls in SECTIONS.items()}
     out["models"] = list(keys_of(ModelEntry)) + list(MODEL_TABLES)
+    out["sweep"] = list(SWEEP_KEYS)
     return out
 

@@ -202,6 +202,7 @@ def render_pictures(job: Job, traj: Trajectory, out: OutputDir, variant: str | N
               file=log)
     timings["setup_s"] = time.perf_counter() - clock
 
+    stream = frame_stream(plan, todo, options.executor, options.workers, options.address)
     video = None
     if job.video.enabled:
         video = VideoWriter(out.path("video.mp4"), width, height, job.job.fps,
@@ -212,7 +213,6 @@ def render_pictures(job: Job, traj: Trajectory, out: OutputDir, variant: str | N
                                       else "")
     progress = Progress(len(order), label, stream=log)
     finished = len(done)
-    stream = frame_stream(plan, todo, options.executor, options.workers, options.address)
     rendered = (item for chunk in stream for item in chunk)
     try:
         for f in order:
@@ -223,6 +223,8 @@ def render_pictures(job: Job, traj: Trajectory, out: OutputDir, variant: str | N
             else:
                 got, display, stage = next(rendered)
                 assert got == f, (got, f)
+                if not display.flags.writeable:          # zero-copy from Ray's object store
+                    display = display.copy()
                 for key, dt in stage.items():
                     timings[key] += dt
                 if job.render.labels:

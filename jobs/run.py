@@ -56,6 +56,9 @@ def execute(job: Job, out_dir: Path, *, command: list[str] | None = None,
     clock = time.perf_counter()
     out = OutputDir(out_dir)
     out.prepare()
+    if job.sweep is not None:
+        return _execute_sweep(job, out, started, clock, command, overrides, pictures, log,
+                              options)
 
     t0 = time.perf_counter()
     traj = simulate_job(job)
@@ -89,6 +92,11 @@ def execute(job: Job, out_dir: Path, *, command: list[str] | None = None,
                            "timings": made.timings, "video": made.video}
             timings["pictures_s"] = made.timings["total_s"]
     timings["total_s"] = time.perf_counter() - clock
+    _manifest(job, out, started, command, overrides, timings, render_info=render_info)
+    return result
+
+
+def _manifest(job, out, started, command, overrides, timings, render_info=None, sweep=None):
     out.write_json("manifest.json", {
         "mukade": package_versions().get("mukade"),
         "command": command,
@@ -101,9 +109,39 @@ def execute(job: Job, out_dir: Path, *, command: list[str] | None = None,
         "finished": _now(),
         "timings": timings,
         "render": render_info,
+        "sweep": sweep,
         "outputs": list(out.written),
     })
+
+
+def _execute_sweep(job, out, started, clock, command, overrides, pictures, log, options):
+    from .sweep import best_job, run_sweep
+    workers = options.workers if options is not None else None
+    summary, entries, table = run_sweep(job, out, workers=workers)
+    timings = {"simulate_s": summary["simulate_s"]}
+    result = RunResult(out=out, trajectory=None, metrics={"sweep": summary}, timings=timings)
+    if pictures and job.sweep.best:
+        best = best_job(job, entries, table)
+        sub = execute(best, out.root / "best", command=command, overrides=overrides,
+                      pictures=True, log=log, options=options)
+        result.pictures = sub.pictures
+        out.record_group("best/", len(sub.out.written), "the fastest mixes, rendered")
+    timings["total_s"] = time.perf_counter() - clock
+    sweep_info = {k: v for k, v in summary.items() if k != "best"}
+    sweep_info["best"] = summary["best"]
+    _manifest(job, out, started, command, overrides, timings, sweep=sweep_info)
     return result
+
+
+def sweep_summary(summary: dict) -> str:
+    best = summary["best"]
+    extra = "".join(f", {k} = {v:g}" for k, v in best.items()
+                    if k not in ("walk", "undulation") and "." in k)
+    rate = summary.get("simulations_per_s")
+    return (f"{summary['combinations']} simulations on {summary['workers']} worker(s) in "
+            f"{summary['simulate_s']:.1f} s ({rate:.1f} per second)\n"
+            f"fastest mix: walk {best['walk']:g}, undulation {best['undulation']:g}{extra}: "
+            f"{best['distance_m']:.2f} m")
 
 
 def summary_table(metrics: dict) -> str:

@@ -34,10 +34,10 @@ class ArcTable:
     """Arc length of the head's path over one cycle, and its inverse.
 
     samples_per_interval : chord samples per stance interval; the chord sum approximates the arc
-    length to a relative error of about (pi / samples)^2 / 24.
+    length to a relative error of about 1e-5 at the default (chords cut the bends short).
     """
 
-    def __init__(self, lead: LeadPath, samples_per_interval: int = 512):
+    def __init__(self, lead: LeadPath, samples_per_interval: int = 256):
         self.lead = lead
         theta = lead.theta0 + np.linspace(0.0, TWO_PI, 2 * samples_per_interval + 1)
         body = lead.body(theta)

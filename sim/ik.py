@@ -29,18 +29,8 @@ class CCDResult:
 
 def chain_points(angles: np.ndarray, lengths: np.ndarray) -> np.ndarray:
     """(n, J+1, 2) pivot of every joint and the chain's end, for relative ``angles`` (n, J)."""
-    n, joints = angles.shape
-    pts = np.zeros((n, joints + 1, 2))
-    absolute = np.zeros(n)
-    for j in range(joints):
-        absolute = absolute + angles[:, j]
-        pts[:, j + 1, 0] = pts[:, j, 0] + lengths[j] * np.cos(absolute)
-        pts[:, j + 1, 1] = pts[:, j, 1] + lengths[j] * np.sin(absolute)
-    return pts
-
-
-def _wrap(a: np.ndarray) -> np.ndarray:
-    return (a + np.pi) % (2.0 * np.pi) - np.pi
+    xs, ys = _pivots(np.asarray(angles, dtype=np.float64), np.asarray(lengths, np.float64))
+    return np.stack([np.stack(xs, axis=-1), np.stack(ys, axis=-1)], axis=-1)
 
 
 def ccd_planar(target: np.ndarray, lengths, start: np.ndarray, lower, upper,
@@ -62,97 +52,109 @@ def ccd_planar(target: np.ndarray, lengths, start: np.ndarray, lower, upper,
     upper = np.asarray(upper, dtype=np.float64)
     q = np.array(np.broadcast_to(start, (n, joints)), dtype=np.float64)
     used = np.zeros(n, dtype=np.int64)
-    pts = chain_points(q, lengths)
+    all_x, all_y = _pivots(q, lengths)
+    tx_all, ty_all = target[:, 0], target[:, 1]
+    end = np.stack([all_x[-1], all_y[-1]], axis=-1)
 
-    todo = np.flatnonzero(np.hypot(pts[:, -1, 0] - target[:, 0], pts[:, -1, 1] - target[:, 1])
-                          > tolerance)
-    # work on contiguous per-joint columns of the chains still being solved
-    ang = [q[todo, j].copy() for j in range(joints)]
-    px = [pts[todo, k, 0].copy() for k in range(joints + 1)]
-    py = [pts[todo, k, 1].copy() for k in range(joints + 1)]
-    tx, ty = target[todo, 0].copy(), target[todo, 1].copy()
-    for sweep in range(iterations):
-        if todo.size == 0:
-            break
-        for j in range(joints - 1, -1, -1):
-            ex, ey = px[-1] - px[j], py[-1] - py[j]
-            gx, gy = tx - px[j], ty - py[j]
-            turn = np.arctan2(ex * gy - ey * gx, ex * gx + ey * gy)
-            new = np.clip(ang[j] + turn, lower[j], upper[j])
-            turn = new - ang[j]
-            ang[j] = new
-            c, s = np.cos(turn), np.sin(turn)
-            for k in range(j + 1, joints + 1):      # everything beyond joint j turns about it
-                rx, ry = px[k] - px[j], py[k] - py[j]
-                px[k] = px[j] + c * rx - s * ry
-                py[k] = py[j] + s * rx + c * ry
-        used[todo] = sweep + 1
-        open_ = np.hypot(px[-1] - tx, py[-1] - ty) > tolerance
-        if not open_.all():
-            done = ~open_
-            q[todo[done]] = np.stack([a[done] for a in ang], axis=-1)
-            todo = todo[open_]
-            ang = [a[open_] for a in ang]
-            px = [a[open_] for a in px]
-            py = [a[open_] for a in py]
-            tx, ty = tx[open_], ty[open_]
+    todo = np.flatnonzero(np.hypot(all_x[-1] - tx_all, all_y[-1] - ty_all) > tolerance)
     if todo.size:
-        q[todo] = np.stack(ang, axis=-1)
-    # report the residual of the angles returned (fresh forward kinematics, no accumulated drift)
-    end = chain_points(q, lengths)[:, -1]
-    residual = np.hypot(end[:, 0] - target[:, 0], end[:, 1] - target[:, 1])
+        # work on contiguous per-joint columns of the chains still being solved
+        ang = [q[todo, j] for j in range(joints)]
+        px = [a[todo] for a in all_x]
+        py = [a[todo] for a in all_y]
+        tx, ty = tx_all[todo], ty_all[todo]
+        for sweep in range(iterations):
+            if todo.size == 0:
+                break
+            for j in range(joints - 1, -1, -1):
+                ex, ey = px[-1] - px[j], py[-1] - py[j]
+                gx, gy = tx - px[j], ty - py[j]
+                turn = np.arctan2(ex * gy - ey * gx, ex * gx + ey * gy)
+                new = np.clip(ang[j] + turn, lower[j], upper[j])
+                turn = new - ang[j]
+                ang[j] = new
+                c, s = np.cos(turn), np.sin(turn)
+                for k in range(j + 1, joints + 1):      # everything beyond joint j turns about it
+                    rx, ry = px[k] - px[j], py[k] - py[j]
+                    px[k] = px[j] + c * rx - s * ry
+                    py[k] = py[j] + s * rx + c * ry
+            used[todo] = sweep + 1
+            open_ = np.hypot(px[-1] - tx, py[-1] - ty) > tolerance
+            if not open_.all():
+                done = ~open_
+                q[todo[done]] = np.stack([a[done] for a in ang], axis=-1)
+                todo = todo[open_]
+                ang = [a[open_] for a in ang]
+                px = [a[open_] for a in px]
+                py = [a[open_] for a in py]
+                tx, ty = tx[open_], ty[open_]
+        if todo.size:
+            q[todo] = np.stack(ang, axis=-1)
+        # the residual of the angles returned: fresh forward kinematics (no accumulated drift)
+        # for every chain that moved
+        moved = np.flatnonzero(used)
+        mx, my = _pivots(q[moved], lengths)
+        end[moved, 0], end[moved, 1] = mx[-1], my[-1]
+    residual = np.hypot(end[:, 0] - tx_all, end[:, 1] - ty_all)
     return CCDResult(angles=q, end=end, residual=residual, iterations=used)
 
 
+def _pivots(angles: np.ndarray, lengths: np.ndarray) -> tuple[list, list]:
+    """x and y of every joint pivot and the end, as lists of contiguous (n,) columns."""
+    n, joints = angles.shape
+    xs, ys = [np.zeros(n)], [np.zeros(n)]
+    absolute = np.zeros(n)
+    for j in range(joints):
+        absolute = absolute + angles[:, j]
+        xs.append(xs[-1] + lengths[j] * np.cos(absolute))
+        ys.append(ys[-1] + lengths[j] * np.sin(absolute))
+    return xs, ys
+
+
 def ccd_planar_many(target: np.ndarray, lengths, start, lower, upper, iterations: int = 64,
-                    tolerance: float = 1e-6) -> CCDResult:
-    """:func:`ccd_planar` for a large batch, warm-started from already solved neighbours.
+                    tolerance: float = 1e-6, cell: float = 0.001) -> CCDResult:
+    """:func:`ccd_planar` for a large batch, warm-started from a grid of solved targets.
 
-    CCD converges linearly, so the start pose decides the cost. Identical targets are solved
-    once; the distinct ones are ordered by height and solved coarse to fine:
-    every ``stride``-th from ``start``, then each finer level from the interpolation of its two solved
-    neighbours, which for a dense batch is already within a hair of the answer. Each chain still
-    runs CCD until it meets ``tolerance`` (or ``iterations``); only the start differs.
+    CCD converges linearly, so the start pose decides the cost. The plane is cut into square
+    cells of side ``cell``; the corners of every cell that holds a target are solved from
+    ``start``, and each target starts from the bilinear interpolation of its cell's corners,
+    which is already within a hair of the answer (most need no sweep at all). Each chain still
+    runs CCD until it meets ``tolerance`` (or ``iterations``); only the start differs. A
+    target's start, and so its answer, depends on the target alone, never on the rest of the
+    batch.
     """
-    target = np.asarray(target, dtype=np.float64).reshape(-1, 2)
-    # targets that differ only by rounding noise count as one (1e-10 m, far below any tolerance)
-    # (duplicates that do not end up side by side are merely solved twice)
-    order = np.argsort(target[:, 1], kind="stable")
-    sorted_targets = target[order]
-    sorted_key = np.round(sorted_targets / 1e-10)      # rounding keeps the order
-    fresh = np.ones(len(order), dtype=bool)
-    fresh[1:] = ((sorted_key[1:, 0] != sorted_key[:-1, 0])
-                 | (sorted_key[1:, 1] != sorted_key[:-1, 1]))
-    ordered = sorted_targets[fresh]                     # distinct targets, in solving order
-    slot = np.empty(len(order), dtype=np.int64)
-    slot[order] = np.cumsum(fresh) - 1                  # each input's row in ``ordered``
-    count = len(ordered)
-    joints = np.asarray(lengths).size
-    q = np.empty((count, joints))
-    end = np.empty((count, 2))
-    residual = np.empty(count)
-    used = np.zeros(count, dtype=np.int64)
+    target = np.ascontiguousarray(target, dtype=np.float64).reshape(-1, 2)
+    scaled = target / cell
+    base = np.floor(scaled).astype(np.int64)
+    frac = scaled - base
+    cells, cell_of = _distinct_points(base)
+    offsets = np.array([[0, 0], [1, 0], [0, 1], [1, 1]])
+    grid, corner_of = _distinct_points((cells[:, None, :] + offsets[None]).reshape(-1, 2))
+    # the corners' own error must stay well below the tolerance of the targets they start
+    solved = ccd_planar(grid * cell, lengths, start, lower, upper, max(iterations, 200),
+                        tolerance * 0.1).angles
+    # bilinear in each cell: q00 + fx (q10 - q00) + fy (q01 - q00) + fx fy (q11 - q10 - q01 + q00)
+    q = solved[corner_of.reshape(-1, 4)]                      # (cells, 4 corners, J)
+    coef = np.stack([q[:, 0], q[:, 1] - q[:, 0], q[:, 2] - q[:, 0],
+                     q[:, 3] - q[:, 1] - q[:, 2] + q[:, 0]], axis=1)[cell_of]
+    fx, fy = frac[:, 0, None], frac[:, 1, None]
+    begin = coef[:, 0] + fx * coef[:, 1] + fy * (coef[:, 2] + fx * coef[:, 3])
+    return ccd_planar(target, lengths, begin, lower, upper, iterations, tolerance)
 
-    def run(idx, begin):
-        sol = ccd_planar(ordered[idx], lengths, begin, lower, upper, iterations, tolerance)
-        q[idx], end[idx] = sol.angles, sol.end
-        residual[idx], used[idx] = sol.residual, sol.iterations
 
-    stride = 1
-    while stride * 64 < count:
-        stride *= 2
-    run(np.unique(np.append(np.arange(0, count, stride), count - 1)), start)
-    while stride > 1:
-        stride //= 2
-        idx = np.arange(stride, count - 1, 2 * stride)
-        if idx.size:
-            lo, hi = idx - stride, np.minimum(idx + stride, count - 1)
-            # linear interpolation between the neighbours, by distance between targets
-            near = np.linalg.norm(ordered[idx] - ordered[lo], axis=-1)
-            far = np.linalg.norm(ordered[hi] - ordered[idx], axis=-1)
-            w = (near / np.maximum(near + far, 1e-300))[:, None]
-            run(idx, (1.0 - w) * q[lo] + w * q[hi])
+def _distinct_points(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distinct integer points (P, 2) and, for each input, the row of its point.
 
-    # a duplicate's residual is its representative's (they differ by < 1e-10 m)
-    return CCDResult(angles=q[slot], end=end[slot], residual=residual[slot],
-                     iterations=used[slot])
+    A dense table over the points' bounding box when it is small (no sorting), else a sort."""
+    lo = points.min(axis=0)
+    span = points.max(axis=0) - lo + 1
+    if span[0] * span[1] <= 4 * len(points) + 1024:
+        flat = (points[:, 0] - lo[0]) * span[1] + (points[:, 1] - lo[1])
+        used = np.zeros(span[0] * span[1], dtype=bool)
+        used[flat] = True
+        cells = np.flatnonzero(used)
+        row = np.cumsum(used) - 1
+        grid = np.stack([cells // span[1] + lo[0], cells % span[1] + lo[1]], axis=-1)
+        return grid, row[flat]
+    grid, inverse = np.unique(points, axis=0, return_inverse=True)
+    return grid, inverse.reshape(-1)

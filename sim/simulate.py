@@ -79,12 +79,13 @@ def _solve_legs(specs: Sequence[ModelSpec], kin: dict[str, np.ndarray]) -> dict:
     """Solve the legs of every model from the stacked kinematics, one batch per distinct leg
     build (models with the same dimensions and IK settings share a batch)."""
     m, f, n = kin["heading"].shape
-    out = {"foot_position": np.full((m, f, n, 2, 3), np.nan),
-           "joint_angles": np.full((m, f, n, 2, 3), np.nan),
-           "ik_residual": np.full((m, f, n, 2), np.nan)}
     groups: dict = {}
     for i, spec in enumerate(specs):
         groups.setdefault((spec.dims, spec.ik), []).append(i)
+    padded = any(spec.dims.segments < n for spec in specs)
+    make = (lambda shape: np.full(shape, np.nan)) if padded else np.empty
+    out = {"foot_position": make((m, f, n, 2, 3)), "joint_angles": make((m, f, n, 2, 3)),
+           "ik_residual": make((m, f, n, 2))}
     for (dims, ik), members in groups.items():
         rows = slice(None) if len(members) == m else members
         seg = slice(0, dims.segments)

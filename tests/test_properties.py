@@ -171,6 +171,6 @@ def test_arc_table_matches_the_analytic_path_length():
     lead = LeadPath(ModelSpec("D", 0.0, 1.0).gait_law(), d.hip_offset, d.leg_reach)
     table = ArcTable(lead)
     assert table.cycle_length == pytest.approx(2 * math.pi * (d.hip_offset + d.leg_reach),
-                                               rel=1e-5)
+                                               rel=2e-5)
     s = np.linspace(-20.0, 20.0, 1001)
     assert table.arc_length(table.phase_at(s)) == pytest.approx(s, abs=1e-9)

@@ -1,0 +1,148 @@
+"""Sweeps: the [sweep] format, the table, the heatmap and the best mix."""
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from jobs.cli import main
+from jobs.loader import JobFileError, load_job
+from render.images import read_image
+from render.plot import colour_map, heatmap
+from sim.model import Dimensions
+
+from conftest import ROOT
+
+SWEEP = """
+[job]
+name = "small-sweep"
+duration = 2.0
+fps = 10
+
+[body]
+segments = 6
+
+[sweep]
+walk = {from = 0.0, to = 1.0, step = 0.25}
+undulation = [0.0, 0.5, 1.0]
+"""
+
+
+def write(tmp_path, text, name="sweep.toml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def read_rows(path):
+    with open(path) as fh:
+        return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(fh)]
+
+
+def test_axes_points_and_variations(tmp_path):
+    job = load_job(write(tmp_path, SWEEP))
+    assert job.sweep.walk == (0.0, 0.25, 0.5, 0.75, 1.0) and job.sweep.count == 15
+    assert job.models == ()
+    job = load_job(write(tmp_path, SWEEP + "[sweep.vary.gait]\ncycle_speed = [1.0, 3.0]\n"))
+    assert job.sweep.count == 30
+    labels = [m.label for m in job.sweep_models()]
+    assert labels[0] == "w0 u0 cycle_speed=1" and labels[-1] == "w1 u1 cycle_speed=3"
+    assert {m.gait.cycle_speed for m in job.sweep_models()} == {1.0, 3.0}
+    job = load_job(write(tmp_path, '[job]\nname = "p"\n[sweep]\npoints = [[0.1, 0.8], [1, 0]]\n'))
+    assert job.sweep.mixes() == [(0.1, 0.8), (1.0, 0.0)]
+
+
+def test_the_paper_sweep_is_fine_enough():
+    job = load_job(ROOT / "jobs/paper/sweep.toml")
+    for axis in (job.sweep.walk, job.sweep.undulation):
+        assert axis[0] == 0 and axis[-1] == 1 and max(np.diff(axis)) <= 0.05 + 1e-12
+    assert job.sweep.count == 441
+
+
+@pytest.mark.parametrize("text, fragment", [
+    (SWEEP + '[[models]]\nlabel = "A"\nwalk = 1\nundulation = 0\n',
+     "a sweep job makes its own models"),
+    (SWEEP.replace("step = 0.25", "step = 0"), "sweep.walk.step: 0 is out of range"),
+    (SWEEP.replace("[0.0, 0.5, 1.0]", "[0.0, 1.5]"), "sweep.undulation[1]: 1.5 is out of range"),
+    (SWEEP.replace("to = 1.0", "to = -1.0"), "sweep.walk.to: -1.0 is out of range"),
+    ('[job]\nname = "p"\n[sweep]\npoints = [[0.1, 2]]\n', "sweep.points[0]: 2 is out of range"),
+    ('[job]\nname = "p"\n[sweep]\nwalk = [0.5]\n', "sweep.undulation: required key is missing"),
+    (SWEEP + "[sweep.vary.body]\nsegmnts = [4]\n", "did you mean 'segments'"),
+    (SWEEP + "[sweep.vary.body]\nsegments = [0]\n", "sweep.vary.body.segments: 0 is out of range"),
+    (SWEEP.replace("step = 0.25", "step = 0.00001"), "values is over the limit"),
+])
+def test_bad_sweeps(tmp_path, text, fragment):
+    with pytest.raises(JobFileError) as info:
+        load_job(write(tmp_path, text))
+    assert fragment in "\n".join(info.value.lines)
+
+
+def test_sweep_writes_table_heatmap_and_best(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["simulate", str(write(tmp_path, SWEEP)), "--out", str(out),
+                 "--workers", "2"]) == 0
+    assert "fastest mix: walk 0, undulation 1" in capsys.readouterr().out
+    rows = read_rows(out / "sweep.csv")
+    assert len(rows) == 15
+    by_mix = {(r["walk"], r["undulation"]): r for r in rows}
+    d = Dimensions(segments=6)
+    # walk only moves 2 l per stance interval, undulation only 2 (h + l); 2 s = 4 intervals
+    assert by_mix[1.0, 0.0]["distance_m"] == pytest.approx(4 * 2 * d.leg_reach)
+    assert by_mix[0.0, 1.0]["distance_m"] == pytest.approx(4 * 2 * (d.hip_offset + d.leg_reach))
+    assert by_mix[0.0, 0.0]["distance_m"] == 0
+    summary = json.loads((out / "sweep.json").read_text())
+    assert summary["combinations"] == 15 and summary["simulations_per_s"] > 0
+    assert summary["best"]["distance_m"] == pytest.approx(max(r["distance_m"] for r in rows))
+    img = read_image(out / "heatmap.png")
+    assert img.shape[0] > 400 and img.shape[1] > 500
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["sweep"]["combinations"] == 15
+    assert {"sweep.csv", "sweep.json", "heatmap.png"} <= {o["path"] for o in manifest["outputs"]}
+
+
+def test_sweep_runs_the_same_on_one_worker(tmp_path):
+    a, b = tmp_path / "a", tmp_path / "b"
+    path = write(tmp_path, SWEEP)
+    assert main(["simulate", str(path), "--out", str(a), "--workers", "1"]) == 0
+    assert main(["simulate", str(path), "--out", str(b), "--workers", "2"]) == 0
+    assert (a / "sweep.csv").read_bytes() == (b / "sweep.csv").read_bytes()
+
+
+def test_variations_get_a_heatmap_each(tmp_path):
+    out = tmp_path / "out"
+    text = SWEEP + "[sweep.vary.gait]\ncycle_speed = [1.0, 2.0]\n"
+    assert main(["simulate", str(write(tmp_path, text)), "--out", str(out)]) == 0
+    rows = read_rows(out / "sweep.csv")
+    assert len(rows) == 30 and {r["gait.cycle_speed"] for r in rows} == {1.0, 2.0}
+    fast = {(r["walk"], r["undulation"], r["gait.cycle_speed"]): r["distance_m"] for r in rows}
+    assert fast[0.0, 1.0, 2.0] == pytest.approx(2 * fast[0.0, 1.0, 1.0])   # twice the cycles
+    assert (out / "heatmap_00.png").exists() and (out / "heatmap_01.png").exists()
+
+
+def test_run_renders_the_best_mixes(tmp_path, llvm_variant):
+    out = tmp_path / "out"
+    text = SWEEP.replace("undulation = [0.0, 0.5, 1.0]", "undulation = [0.0, 0.5, 1.0]\nbest = 2")
+    text += "[render]\nwidth = 160\nheight = 90\nspp = 1\n[stills]\ntimes = [2.0]\n"
+    assert main(["run", str(write(tmp_path, text)), "--out", str(out)]) == 0
+    best = out / "best"
+    md = (best / "distances.md").read_text()
+    assert "| walk | 0 | 0.25 |" in md and "| undulation | 1 | 1 |" in md
+    assert (best / "video.mp4").exists() and (best / "figure.png").exists()
+
+
+def test_heatmap_cells_and_marks():
+    xs, ys = np.meshgrid([0.0, 0.5, 1.0], [0.0, 0.5, 1.0])
+    values = xs + 2 * ys
+    img = heatmap(xs.ravel(), ys.ravel(), values.ravel(), title="t", x_label="walk",
+                  y_label="undulation", unit="m", marks=[("p", "o", [(0.5, 0.5)])],
+                  best=(1.0, 1.0), size=300)
+    left, top, size = 70, 50, 300
+    # the cell of (walk 0.25..0.5 -> 0.5 column, undulation 0 row) has the colour of its value
+    cell = img[top + size - 20, left + int(0.6 * size)]
+    expect = colour_map((0.5 - 0) / 3.0)
+    assert np.abs(cell.astype(int) - expect).max() <= 1
+    # the mark at (0.5, 0.5) is drawn at the middle of the plot
+    centre = img[top + size // 2, left + size // 2]
+    assert (centre == 255).all()
+    assert colour_map(np.array([np.nan]))[0].tolist() == [220, 220, 220]
