@@ -119,7 +119,9 @@ class RenderPlan:
     width: int
     height: int
     spp: int
-    raw_dir: str | None = None         # where linear EXR renders go (None: not kept)
+    out_root: str = "."
+    primary: dict | None = None        # sample -> path (under out_root) of its display image
+    raw: bool = False                  # also keep the linear render as raw/frame_NNNNN.exr
 
 
 class FrameWorker:
@@ -132,21 +134,32 @@ class FrameWorker:
                                       plan.spp, threads=1)
 
     def render(self, frames) -> list[tuple[int, np.ndarray, dict]]:
-        """[(sample, sRGB uint8 image without labels, stage timings)] for each sample."""
+        """Render, label and write each sample's display image (and raw EXR); returns
+        [(sample, display image, stage timings)]."""
         out = []
-        seed = self.plan.job.render.seed
+        plan, scene = self.plan, self.scene
+        root = Path(plan.out_root)
         for f in frames:
             t0 = time.perf_counter()
-            posed = self.scene.poser.pose(f)
+            posed = scene.poser.pose(f)
             t1 = time.perf_counter()
-            self.renderer.update(posed, self.scene.cameras[f])
+            self.renderer.update(posed, scene.cameras[f])
             t2 = time.perf_counter()
-            linear = self.renderer.render(seed + f)
+            linear = self.renderer.render(plan.job.render.seed + f)
             t3 = time.perf_counter()
-            if self.plan.raw_dir is not None:
-                write_image(Path(self.plan.raw_dir) / frame_name(f, "exr"), linear)
-            out.append((f, to_srgb8(linear), {"pose_s": t1 - t0, "update_s": t2 - t1,
-                                              "render_s": t3 - t2}))
+            display = to_srgb8(linear)
+            if plan.job.render.labels:
+                scene.overlay.draw(display, scene.cameras[f], float(plan.traj.time[f]),
+                                   scene.distances(f))
+            t4 = time.perf_counter()
+            if plan.raw:
+                write_image(root / "raw" / frame_name(f, "exr"), linear)
+            if plan.primary is not None:
+                write_image(root / plan.primary[f], display)
+            t5 = time.perf_counter()
+            out.append((f, display, {"pose_s": t1 - t0, "update_s": t2 - t1,
+                                     "render_s": t3 - t2, "composite_s": t4 - t3,
+                                     "write_s": t5 - t4}))
         return out
 
 
@@ -163,7 +176,6 @@ def render_pictures(job: Job, traj: Trajectory, out: OutputDir, variant: str | N
     spp = square_spp(spp)
     timings = defaultdict(float)
     clock = time.perf_counter()
-    scene = Scene(job, traj, width, height)
     n_frames = job.job.frames
     still_frames = {int(round(t * job.job.fps)): t for t in job.stills.times}
     sheet = []
@@ -195,8 +207,8 @@ def render_pictures(job: Job, traj: Trajectory, out: OutputDir, variant: str | N
     ledger.load()
     done = {f for f in order if ledger.done(f, files_of(f))}
     todo = [f for f in order if f not in done]
-    plan = RenderPlan(job, traj, variant, width, height, spp,
-                      str(out.path("raw")) if job.render.keep_exr else None)
+    plan = RenderPlan(job, traj, variant, width, height, spp, out_root=str(out.root),
+                      primary={f: primary(f) for f in todo}, raw=job.render.keep_exr)
     if done:
         print(f"resuming: {len(done)} of {len(order)} frames are already rendered",
               file=log)
@@ -221,20 +233,13 @@ def render_pictures(job: Job, traj: Trajectory, out: OutputDir, variant: str | N
                 display = (read_image(out.path(primary(f)))[..., :3] * 255.0 + 0.5
                            ).astype(np.uint8)
             else:
-                got, display, stage = next(rendered)
+                got, display, stage = next(rendered)      # labelled and written by a worker
                 assert got == f, (got, f)
-                if not display.flags.writeable:          # zero-copy from Ray's object store
-                    display = display.copy()
                 for key, dt in stage.items():
                     timings[key] += dt
-                if job.render.labels:
-                    scene.overlay.draw(display, scene.cameras[f], float(traj.time[f]),
-                                       scene.distances(f))
-            t1 = time.perf_counter()
-            if f not in done:
-                write_image(out.path(primary(f)), display)
                 ledger.record(f, {name: None for name in files_of(f)})
                 finished += 1
+            t1 = time.perf_counter()
             if f in still_frames:
                 stills[f] = display
                 if primary(f) != f"stills/{frame_name(f)}":
@@ -246,7 +251,7 @@ def render_pictures(job: Job, traj: Trajectory, out: OutputDir, variant: str | N
             if video is not None and f < n_frames:
                 video.write(display)
             t3 = time.perf_counter()
-            timings["composite_write_s"] += t2 - t0
+            timings["collect_s"] += t2 - t0
             timings["encode_s"] += t3 - t2
             progress.update()
     except KeyboardInterrupt:

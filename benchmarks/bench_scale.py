@@ -1,0 +1,99 @@
+"""Throughput of the executors, the main job's wall time, its peak memory, and sweep speed.
+
+Prints, on the verification-1 scene at 960x540 with the default preset:
+  - frames per second with 1 and 2 local workers (target: 2 workers >= 1.7x one),
+  - the same through a local Ray instance with 2 workers (target: >= 0.8x the local figure),
+  - the end-to-end wall time of the README's main job (target: <= 3 minutes on 2 cores), and
+    the peak resident memory of its processes,
+  - sweep throughput: simulations per second of jobs/paper/sweep.toml.
+Every figure is measured with `mukade` runs in fresh output folders (`--force`, no resume).
+
+    python benchmarks/bench_scale.py [--frames 90] [--skip-ray] [--skip-main]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+MUKADE = Path(sys.executable).with_name("mukade")
+
+
+def run(args: list[str]) -> tuple[float, dict]:
+    """Run mukade, return (wall seconds, manifest)."""
+    start = time.perf_counter()
+    res = subprocess.run([str(MUKADE), *args], capture_output=True, text=True)
+    wall = time.perf_counter() - start
+    if res.returncode != 0:
+        sys.exit(f"mukade {' '.join(args)} failed:\n{res.stderr[-2000:]}")
+    out = Path(args[args.index("--out") + 1])
+    return wall, json.loads((out / "manifest.json").read_text())
+
+
+def frames_per_second(tmp: Path, name: str, frames: int, extra: list[str]) -> float:
+    out = tmp / name
+    duration = frames / 30
+    _, manifest = run(["run", str(ROOT / "jobs/paper/verification1.toml"), "--out", str(out),
+                       "--force", "--set", f"job.duration={duration:g}", "--set",
+                       "stills.times=[]", "--set", "stills.contact_sheet=0", *extra])
+    timings = manifest["render"]["timings"]
+    return manifest["render"]["frames_rendered"] / timings["frames_s"]
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--frames", type=int, default=90)
+    parser.add_argument("--skip-ray", action="store_true")
+    parser.add_argument("--skip-main", action="store_true")
+    args = parser.parse_args()
+    checks = {}
+    with tempfile.TemporaryDirectory() as tmp_name:
+        tmp = Path(tmp_name)
+        one = frames_per_second(tmp, "w1", args.frames, ["--workers", "1"])
+        two = frames_per_second(tmp, "w2", args.frames, ["--workers", "2"])
+        print(f"local, 1 worker:  {one:.2f} frames/s")
+        print(f"local, 2 workers: {two:.2f} frames/s  ({two / one:.2f}x one worker)")
+        checks["2 workers >= 1.7x one"] = two >= 1.7 * one
+        if not args.skip_ray:
+            try:
+                import ray  # noqa: F401
+                ray_fps = frames_per_second(tmp, "ray", args.frames,
+                                            ["--executor", "ray", "--workers", "2"])
+                print(f"ray (local instance), 2 workers: {ray_fps:.2f} frames/s  "
+                      f"({ray_fps / two:.2f}x local)")
+                checks["ray >= 0.8x local"] = ray_fps >= 0.8 * two
+            except ImportError:
+                print("ray: not installed (pip install 'mukade[ray]'), skipped")
+        if not args.skip_main:
+            before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+            wall, manifest = run(["run", str(ROOT / "jobs/paper/verification1.toml"),
+                                  "--out", str(tmp / "main"), "--force"])
+            peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+            render = manifest["render"]
+            print(f"main job (README: mukade run jobs/paper/verification1.toml): {wall:.1f} s "
+                  f"wall, {render['frames_rendered']} frames at {render['width']}x"
+                  f"{render['height']}, {render['spp']} spp")
+            print(f"peak memory of one process (the largest of the runs so far): "
+                  f"{max(peak, before) / 1024:.0f} MB")
+            checks["main job <= 3 minutes"] = wall <= 180
+        wall, manifest = run(["simulate", str(ROOT / "jobs/paper/sweep.toml"),
+                              "--out", str(tmp / "sweep")])
+        sweep = manifest["sweep"]
+        print(f"sweep: {sweep['combinations']} simulations (10 s each) on {sweep['workers']} "
+              f"workers in {sweep['simulate_s']:.1f} s: {sweep['simulations_per_s']:.0f} "
+              f"simulations/s ({wall:.1f} s wall for the command)")
+    for name, ok in checks.items():
+        print(f"  {'ok  ' if ok else 'MISS'} {name}")
+    return 0 if all(checks.values()) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
