@@ -12,10 +12,11 @@ from pathlib import Path
 from render.backend import BackendError
 from render.video import VideoError
 
-from .executors import ExecutorError, Interrupted, RunOptions
-from .loader import JobFileError, load_job
+from .executors import ExecutorError, FrameFailed, Interrupted, RunOptions
+from .loader import JobFileError, load_job, parse_limits
 
-from .run import default_output, execute, summary_table, sweep_summary
+from .outputs import OutputError
+from .run import OUTPUT_ROOT, default_output, execute, summary_table, sweep_summary
 
 BUNDLED = Path(__file__).resolve().parent
 EXIT_INVALID = 2
@@ -40,7 +41,8 @@ def cmd_validate(args) -> int:
     status = 0
     for text in args.files:
         try:
-            job = load_job(resolve_job_path(text), args.set or [])
+            job = load_job(resolve_job_path(text), args.set or [],
+                           parse_limits(args.limit or []))
         except JobFileError as exc:
             for line in exc.lines:
                 print(f"error: {line}", file=sys.stderr)
@@ -64,15 +66,16 @@ def _overrides(args) -> list[str]:
 
 def _execute(args, pictures: bool) -> int:
     overrides = _overrides(args)
-    job = load_job(resolve_job_path(args.file), overrides)
+    job = load_job(resolve_job_path(args.file), overrides, parse_limits(args.limit or []))
     out_dir = Path(args.out) if args.out else default_output(job)
+    confine = None if args.out else OUTPUT_ROOT
     started = time.perf_counter()
     options = RunOptions(workers=args.workers)
     if pictures:
         options = RunOptions(executor=args.executor, workers=args.workers, address=args.address,
                              force=args.force)
     result = execute(job, out_dir, command=sys.argv, overrides=overrides, pictures=pictures,
-                     export_meshes=args.export_meshes, options=options)
+                     export_meshes=args.export_meshes, options=options, confine=confine)
     if job.sweep is not None:
         print(sweep_summary(result.metrics["sweep"]))
     else:
@@ -138,6 +141,9 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--set", action="append", metavar="KEY=VALUE",
                        help="override a job setting, e.g. --set job.duration=2 or "
                        "--set models[0].walk=0.5 (repeatable)")
+        p.add_argument("--limit", action="append", metavar="NAME=N",
+                       help="raise a safety limit (models, segments, frames, width, height, "
+                       "sweep), e.g. --limit frames=500000")
         p.add_argument("--export-meshes", choices=("glb", "ply"), metavar="FORMAT",
                        help="also write every frame's meshes to meshes/ (glb or ply)")
         p.add_argument("--workers", type=positive_int, metavar="N",
@@ -149,6 +155,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("validate", help="check job files and report every problem")
     p.add_argument("files", nargs="+", metavar="FILE")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override, as for run")
+    p.add_argument("--limit", action="append", metavar="NAME=N", help="raise a limit, as for run")
     p.set_defaults(func=cmd_validate)
     job_command("simulate", "simulate a job: trajectory, metrics and distance tables only",
                 cmd_simulate)
@@ -178,8 +185,18 @@ def main(argv: list[str] | None = None) -> int:
         for line in exc.lines:
             print(f"error: {line}", file=sys.stderr)
         return EXIT_INVALID
-    except (BackendError, VideoError, ExecutorError) as exc:
+    except (BackendError, VideoError, ExecutorError, OutputError) as exc:
         print(f"mukade: {exc}", file=sys.stderr)
+        return EXIT_FAILED
+    except OSError as exc:          # a write that failed: disk full, no permission, ...
+        where = f" {exc.filename}" if exc.filename else ""
+        print(f"mukade: cannot write{where}: {exc.strerror or exc}; the files already "
+              "complete are kept: fix the cause and run the same command again to resume",
+              file=sys.stderr)
+        return EXIT_FAILED
+    except FrameFailed as exc:
+        print(f"mukade: {exc}; the frames already finished are kept: run the same command "
+              "again to resume", file=sys.stderr)
         return EXIT_FAILED
     except Interrupted as exc:
         print(f"mukade: {exc}; run the same command again to resume (finished frames are "

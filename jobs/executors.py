@@ -19,6 +19,7 @@ import socket
 from collections import deque
 from dataclasses import dataclass
 from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from typing import Iterator
 
 EXECUTORS = ("local", "ray")
@@ -119,20 +120,78 @@ def _in_order(submit, chunks, window: int) -> Iterator[list]:
             break
 
 
+class FrameFailed(RuntimeError):
+    """A frame could not be rendered, even on its retry."""
+
+    def __init__(self, frame: int, why: str, first: str = "", message: str | None = None):
+        self.frame = frame
+        self.why = why
+        super().__init__(message or (f"frame {frame} failed twice: {why}" +
+                                     (f" (the first time: {first})" if first != why else "")))
+
+
+def _describe(exc: BaseException) -> str:
+    if isinstance(exc, BrokenProcessPool):
+        return "its worker process died (killed, out of memory, or crashed)"
+    if isinstance(exc, OSError) and exc.filename:
+        return f"cannot write {exc.filename}: {exc.strerror or exc}"
+    return f"{type(exc).__name__}: {exc}"
+
+
+def _new_pool(plan, workers: int) -> ProcessPoolExecutor:
+    return ProcessPoolExecutor(max_workers=max(1, workers),
+                               mp_context=multiprocessing.get_context("spawn"),
+                               initializer=_init_worker, initargs=(plan,))
+
+
+def _stop(pool: ProcessPoolExecutor) -> None:
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        proc.terminate()
+    pool.shutdown(wait=False, cancel_futures=True)
+
+
 def run_local(plan, chunks, workers: int) -> Iterator[list]:
     """``workers`` local processes (spawned, so no drjit state is inherited). Even one worker
     is a process of its own: this process never renders, so a Ctrl-C here cannot cut a frame
-    short."""
-    pool = ProcessPoolExecutor(max_workers=max(1, workers),
-                               mp_context=multiprocessing.get_context("spawn"),
-                               initializer=_init_worker, initargs=(plan,))
+    short.
+
+    A chunk that fails (its worker died, or raised) is retried once in a fresh pool, a frame at
+    a time, so that a frame failing again is named in the error (:class:`FrameFailed`) while
+    its neighbours still get rendered."""
+    pending: deque = deque(chunks)
+    inflight: deque = deque()
+    pool = _new_pool(plan, workers)
     try:
-        for future in _in_order(lambda c: pool.submit(_render_chunk, c), chunks, 2 * workers):
-            yield future.result()
+        while pending or inflight:
+            while pending and len(inflight) < 2 * workers:
+                try:
+                    future = pool.submit(_render_chunk, pending[0])
+                except BrokenProcessPool:
+                    if inflight:
+                        break                   # the failure shows in a chunk in flight
+                    _stop(pool)                 # broken between chunks: start afresh
+                    pool = _new_pool(plan, workers)
+                    continue
+                inflight.append((pending.popleft(), future))
+            chunk, future = inflight.popleft()
+            try:
+                result = future.result()
+            except Exception as exc:
+                first = _describe(exc)
+                # start afresh; the chunks still in flight go back to the queue, in order
+                pending.extendleft(reversed([c for c, _ in inflight]))
+                inflight.clear()
+                _stop(pool)
+                pool = _new_pool(plan, workers)
+                result = []
+                for frame in chunk:
+                    try:
+                        result += pool.submit(_render_chunk, [frame]).result()
+                    except Exception as again:
+                        raise FrameFailed(frame, _describe(again), first) from None
+            yield result
     except BaseException:
-        for proc in list(getattr(pool, "_processes", {}).values()):
-            proc.terminate()
-        pool.shutdown(wait=False, cancel_futures=True)
+        _stop(pool)
         raise
     pool.shutdown(wait=True)
 
@@ -199,10 +258,22 @@ def run_ray(plan, chunks, workers: int, address: str | None = None,
     plan_ref = ray.put(plan)
     actors = [RenderActor.remote(plan_ref) for _ in range(max(1, workers))]
     turn = iter(range(1 << 62))
+    submitted = {}
+
+    def submit(chunk):
+        ref = actors[next(turn) % len(actors)].render.remote(chunk)
+        submitted[ref] = chunk
+        return ref
     try:
-        for ref in _in_order(lambda c: actors[next(turn) % len(actors)].render.remote(c),
-                             chunks, 2 * len(actors)):
-            yield ray.get(ref)
+        for ref in _in_order(submit, chunks, 2 * len(actors)):
+            try:
+                yield ray.get(ref)
+            except (ray.exceptions.RayError, OSError) as exc:
+                chunk = submitted[ref]
+                raise FrameFailed(chunk[0], str(exc), message=(
+                    f"frames {chunk[0]} to {chunk[-1]} failed on Ray after its retries: "
+                    f"{exc}")) from None
+            del submitted[ref]
     finally:
         for actor in actors:
             ray.kill(actor)

@@ -12,15 +12,21 @@ from typing import Any
 
 from sim.model import Dimensions, GaitSettings, IKSettings, ModelSpec
 
-from .schema import (Number, Problems, choice, flag, join, keys_of, num, numbers, read_section,
-                     show, suggest, text, unknown_keys)
+from .schema import (Number, Problems, choice, flag, join, keys_of, limit, num, numbers,
+                     read_section, show, suggest, text, unknown_keys)
 
 SAFE_NAME = r"[A-Za-z0-9][A-Za-z0-9._-]{0,63}"
 SAFE_NAME_WORDS = "a name of 1 to 64 letters, digits, '.', '_' or '-' that starts with a letter or digit"
 LABEL = r"[A-Za-z0-9][A-Za-z0-9 ._+-]{0,15}"
 
-#: limits that keep a job from exhausting memory or disk
-LIMITS = {"models": 16, "segments": 200, "frames": 100_000, "width": 7680, "height": 4320}
+#: limits that keep a job from exhausting memory or disk; each can be raised explicitly
+#: (``--limit NAME=N`` on the command line)
+LIMITS = {"models": 16, "segments": 200, "frames": 100_000, "width": 7680, "height": 4320,
+          "sweep": 20_000}
+
+
+def current(name: str) -> int:
+    return int(limit(name, LIMITS[name]))
 
 
 @dataclass(frozen=True)
@@ -58,7 +64,7 @@ _D = Dimensions()
 
 @dataclass(frozen=True)
 class Body:
-    segments: int = num(_D.segments, lo=1, hi=LIMITS["segments"], integer=True,
+    segments: int = num(_D.segments, lo=1, hi=LIMITS["segments"], limit="segments", integer=True,
                         doc="leg-bearing segments N, the head segment first")
     segment_spacing: float = num(_D.segment_spacing, lo=0, hi=10, lo_open=True, unit="m",
                                  doc="distance between neighbouring segment centres along the path")
@@ -105,9 +111,9 @@ X264_PRESETS = ("ultrafast", "superfast", "veryfast", "faster", "fast", "medium"
 class Render:
     quality: str = choice("preview", tuple(QUALITY),
                           doc="draft 480x270 at 1 spp, preview 960x540 at 9, final 1920x1080 at 16")
-    width: int | None = num(None, lo=16, hi=LIMITS["width"], integer=True,
+    width: int | None = num(None, lo=16, hi=LIMITS["width"], limit="width", integer=True,
                             doc="image width in pixels (even); default from quality")
-    height: int | None = num(None, lo=16, hi=LIMITS["height"], integer=True,
+    height: int | None = num(None, lo=16, hi=LIMITS["height"], limit="height", integer=True,
                              doc="image height in pixels (even); default from quality")
     spp: int | None = num(None, lo=1, hi=4096, integer=True,
                           doc="samples per pixel, a square (1, 4, 9, 16 ...); default from quality")
@@ -168,7 +174,6 @@ class ModelEntry:
 
 MODEL_TABLES = ("gait", "body")
 SWEEP_KEYS = ("walk", "undulation", "points", "vary", "best")
-SWEEP_LIMIT = 20_000          # combinations in one sweep
 
 
 @dataclass(frozen=True)
@@ -315,9 +320,9 @@ def _read_models(items, sections, problems: Problems) -> tuple[ModelEntry, ...]:
     if not items:
         problems.add("models", "no models; expected at least one [[models]] entry")
         return ()
-    if len(items) > LIMITS["models"]:
+    if len(items) > current("models"):
         problems.add("models", f"{len(items)} models is over the limit; expected at most "
-                     f"{LIMITS['models']}")
+                     f"{current('models')} (raise with --limit models=N)")
     out = []
     seen: dict[str, int] = {}
     for i, item in enumerate(items):
@@ -444,24 +449,25 @@ def _read_sweep(raw, sections, problems: Problems) -> Sweep | None:
             vary.append((f"{table}.{key}", tuple(good)))
     if isinstance(raw.get("vary"), dict):
         unknown_keys(raw["vary"], ("gait", "body"), "sweep.vary", problems)
-    best, why = Number(lo=0, hi=LIMITS["models"], integer=True).read(raw.get("best", 0))
+    best_spec = Number(lo=0, hi=LIMITS["models"], limit="models", integer=True)
+    best, why = best_spec.read(raw.get("best", 0))
     if why:
-        problems.add("sweep.best", f"{why}; expected an integer in [0, {LIMITS['models']}]")
+        problems.add("sweep.best", f"{why}; expected {best_spec.expect()}")
     if len(problems.items) > before:
         return None
     sweep = Sweep(walk=walk, undulation=undulation, points=points, vary=tuple(vary), best=best)
-    if sweep.count > SWEEP_LIMIT:
+    if sweep.count > current("sweep"):
         problems.add("sweep", f"{sweep.count} combinations is over the limit; expected at most "
-                     f"{SWEEP_LIMIT}")
+                     f"{current('sweep')} (raise with --limit sweep=N)")
         return None
     return sweep
 
 
 def _cross_checks(job: Job, problems: Problems) -> None:
-    if job.job.frames > LIMITS["frames"]:
+    if job.job.frames > current("frames"):
         problems.add("job", f"duration {job.job.duration:g} s at {job.job.fps} fps is "
                      f"{job.job.frames} frames, over the limit; expected at most "
-                     f"{LIMITS['frames']} frames")
+                     f"{current('frames')} frames (raise with --limit frames=N)")
     if job.job.frames < 1:
         problems.add("job.duration", f"{job.job.duration:g} s at {job.job.fps} fps is less than "
                      "one frame; expected at least 1 / fps seconds")

@@ -11,8 +11,8 @@ import tomllib
 from pathlib import Path
 from typing import Any, Sequence
 
-from .job import Job, validate
-from .schema import join
+from .job import LIMITS, Job, validate
+from .schema import ACTIVE_LIMITS, join, suggest
 
 
 class JobFileError(Exception):
@@ -125,12 +125,42 @@ def read_toml(path: Path) -> dict:
         raise JobFileError([f"{path}: not valid TOML: {exc}"]) from None
 
 
-def load_job(path: str | Path, overrides: Sequence[str] = ()) -> Job:
-    """Read, override and validate a job file; raises JobFileError listing every problem."""
+def parse_limits(items: Sequence[str]) -> dict[str, int]:
+    """``--limit NAME=N`` values; JobFileError if a name or a value is wrong."""
+    limits, bad = {}, []
+    for item in items:
+        name, sep, value = item.partition("=")
+        name = name.strip()
+        if name not in LIMITS:
+            bad.append(f"--limit {item!r}: unknown limit{suggest(name, LIMITS)}; expected one of "
+                       f"{', '.join(sorted(LIMITS))}")
+            continue
+        try:
+            number = int(value)
+        except ValueError:
+            number = 0
+        if not sep or number < 1:
+            bad.append(f"--limit {item!r}: expected {name}=N with N a whole number >= 1")
+            continue
+        limits[name] = number
+    if bad:
+        raise JobFileError(bad)
+    return limits
+
+
+def load_job(path: str | Path, overrides: Sequence[str] = (),
+             limits: dict[str, int] | None = None) -> Job:
+    """Read, override and validate a job file; raises JobFileError listing every problem.
+
+    limits : raised limits ({name: value}, see jobs.job.LIMITS)."""
     path = Path(path)
     raw = read_toml(path)
     bad, paths = apply_overrides(raw, overrides)
-    job, problems = validate(raw, source=str(path))
+    token = ACTIVE_LIMITS.set({**LIMITS, **(limits or {})})
+    try:
+        job, problems = validate(raw, source=str(path))
+    finally:
+        ACTIVE_LIMITS.reset(token)
     lines = [f"{path}: {line}" for line in bad]
     for p in problems.items:
         note = " (set with --set)" if any(p.path == q or p.path.startswith(q + ".")

@@ -7,14 +7,17 @@ with its final name is always whole, and an interrupted run leaves what was ther
 from __future__ import annotations
 
 import csv
+import fcntl
 import hashlib
 import io
 import json
 import math
 import os
 import re
+import socket
 import subprocess
 import sys
+import time
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -35,6 +38,14 @@ def atomic_write(path: Path, data: bytes) -> None:
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+
+
+def inside(path: Path, root: Path, what: str) -> None:
+    """Refuse ``path`` unless it resolves (links followed) inside ``root``."""
+    real, top = Path(os.path.realpath(path)), Path(os.path.realpath(root))
+    if real != top and top not in real.parents:
+        raise OutputError(f"{what} {path} leads to {real}, outside {root}; expected a folder "
+                          f"inside {root} (a link out of it is refused)")
 
 
 _TEMP = re.compile(r"^\..+\.tmp-(\d+)(\.[A-Za-z0-9]+)?$")
@@ -77,19 +88,78 @@ def to_json(value: Any) -> bytes:
     return (json.dumps(_json_safe(value), indent=2, allow_nan=False) + "\n").encode()
 
 
-class OutputDir:
-    """A run's output folder; remembers every file written, for the manifest."""
+class OutputError(OSError):
+    """The output folder cannot be used (held by another run, or it leads outside itself)."""
 
-    def __init__(self, root: Path):
+
+#: the folders a run writes into; none of them may be a link that leads out of the run's folder
+SUBFOLDERS = ("frames", "stills", "raw", "meshes", "best", ".mukade")
+
+
+class OutputDir:
+    """A run's output folder; remembers every file written, for the manifest.
+
+    While a run holds it, the folder is locked (``.mukade/lock``, an flock that the operating
+    system releases when the process ends, however it ends), so a second run on the same
+    folder is refused instead of mixing its files with the first's."""
+
+    def __init__(self, root: Path, confine: Path | None = None):
+        """confine : a folder ``root`` must stay inside (the output root for default paths)."""
         self.root = Path(root)
+        self.confine = confine
         self.written: list[dict] = []
+        self._lock = None
 
     def prepare(self) -> None:
+        if self.confine is not None:
+            inside(self.root, self.confine, "the output folder")
+        if self.root.is_symlink():
+            target = os.path.realpath(self.root)
+            if self.confine is not None:
+                inside(Path(target), self.confine, "the output folder")
         self.root.mkdir(parents=True, exist_ok=True)
+        real = Path(os.path.realpath(self.root))
+        for name in SUBFOLDERS:
+            sub = self.root / name
+            if sub.is_symlink() or (sub.exists() and not sub.is_dir()):
+                if not sub.is_dir() or real not in Path(os.path.realpath(sub)).parents:
+                    raise OutputError(f"{sub} is a link or a file leading out of the run's "
+                                      "folder; expected a plain folder (remove it)")
+        self.lock()
         remove_stale_temporaries(self.root)
 
+    def lock(self) -> None:
+        state = self.root / ".mukade"
+        state.mkdir(exist_ok=True)
+        fh = open(state / "lock", "a+")
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            fh.seek(0)
+            holder = fh.read().strip() or "another process"
+            fh.close()
+            raise OutputError(f"{self.root} is in use by another mukade run ({holder}); "
+                              "expected one run per output folder at a time (wait for it, or "
+                              "use --out)") from None
+        fh.seek(0)
+        fh.truncate()
+        fh.write(f"pid {os.getpid()} on {socket.gethostname()}, since "
+                 f"{time.strftime('%H:%M:%S')}")
+        fh.flush()
+        self._lock = fh
+
+    def release(self) -> None:
+        if self._lock is not None:
+            self._lock.close()
+            self._lock = None
+
     def path(self, name: str) -> Path:
-        return self.root / name
+        """The path of ``name`` (relative, inside the folder: no '..', not absolute)."""
+        rel = Path(name)
+        if rel.is_absolute() or ".." in rel.parts:
+            raise OutputError(f"{name!r} would leave the output folder; expected a path "
+                              "inside it")
+        return self.root / rel
 
     def write_bytes(self, name: str, data: bytes, record: bool = True) -> Path:
         target = self.path(name)

@@ -27,6 +27,7 @@ from scene.ground import Track, ground_mesh, lines_mesh
 from scene.pose import Poser
 from sim.trajectory import Trajectory
 
+from . import faults
 from .executors import Interrupted, RunOptions, frame_stream
 from .job import Job
 from .ledger import STATE_DIR, FrameLedger, frame_key_base
@@ -140,6 +141,7 @@ class FrameWorker:
         plan, scene = self.plan, self.scene
         root = Path(plan.out_root)
         for f in frames:
+            faults.before_frame(f)
             t0 = time.perf_counter()
             posed = scene.poser.pose(f)
             t1 = time.perf_counter()
@@ -155,6 +157,7 @@ class FrameWorker:
             if plan.raw:
                 write_image(root / "raw" / frame_name(f, "exr"), linear)
             if plan.primary is not None:
+                faults.before_write(f, root / plan.primary[f])
                 write_image(root / plan.primary[f], display)
             t5 = time.perf_counter()
             out.append((f, display, {"pose_s": t1 - t0, "update_s": t2 - t1,

@@ -15,6 +15,7 @@ from sim.simulate import sample_times, simulate
 from sim.trajectory import Trajectory
 
 from .job import Job
+from .ledger import code_version
 from .outputs import (OutputDir, distances_csv, distances_markdown, fmt, git_commit,
                       package_versions)
 
@@ -45,17 +46,27 @@ def simulate_job(job: Job) -> Trajectory:
 def execute(job: Job, out_dir: Path, *, command: list[str] | None = None,
             overrides: list[str] | None = None, pictures: bool = False,
             export_meshes: str | None = None, log: TextIO = sys.stderr,
-            options=None) -> RunResult:
+            options=None, confine: Path | None = None) -> RunResult:
     """Simulate ``job`` and write its files into ``out_dir``; the manifest is written last.
 
     pictures : also render frames, stills, figure, contact sheet and video (``mukade run``).
     export_meshes : 'glb' or 'ply' to write every frame's meshes too.
-    options : a :class:`jobs.pictures.RunOptions` (executor, workers, force).
+    options : a :class:`jobs.executors.RunOptions` (executor, workers, force).
+    confine : a folder the output must stay inside (links out of it are refused).
     """
     started = _now()
     clock = time.perf_counter()
-    out = OutputDir(out_dir)
+    out = OutputDir(out_dir, confine=confine)
     out.prepare()
+    try:
+        return _execute(job, out, started, clock, command, overrides, pictures, export_meshes,
+                        log, options)
+    finally:
+        out.release()
+
+
+def _execute(job, out, started, clock, command, overrides, pictures, export_meshes, log,
+             options) -> RunResult:
     if job.sweep is not None:
         return _execute_sweep(job, out, started, clock, command, overrides, pictures, log,
                               options)
@@ -87,6 +98,7 @@ def execute(job: Job, out_dir: Path, *, command: list[str] | None = None,
             result.pictures = made
             width, height, spp = made.width, made.height, made.spp
             render_info = {"variant": made.variant, "width": width, "height": height,
+                           "render_threads_per_worker": 1,
                            "spp": spp, "frames_rendered": made.rendered,
                            "frames_resumed": made.resumed,
                            "timings": made.timings, "video": made.video}
@@ -105,6 +117,7 @@ def _manifest(job, out, started, command, overrides, timings, render_info=None, 
         "job": job.to_dict(),
         "versions": package_versions(),
         "git": git_commit(),
+        "code": code_version(),
         "started": started,
         "finished": _now(),
         "timings": timings,
@@ -123,7 +136,7 @@ def _execute_sweep(job, out, started, clock, command, overrides, pictures, log, 
     if pictures and job.sweep.best:
         best = best_job(job, entries, table)
         sub = execute(best, out.root / "best", command=command, overrides=overrides,
-                      pictures=True, log=log, options=options)
+                      pictures=True, log=log, options=options, confine=out.root)
         result.pictures = sub.pictures
         out.record_group("best/", len(sub.out.written), "the fastest mixes, rendered")
     timings["total_s"] = time.perf_counter() - clock

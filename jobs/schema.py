@@ -13,10 +13,18 @@ import dataclasses
 import difflib
 import math
 import re
+from contextvars import ContextVar
 from dataclasses import dataclass, field
 from typing import Any
 
 REQUIRED = object()
+
+#: limits in force while a job is read (name -> largest value); see jobs.job.LIMITS
+ACTIVE_LIMITS: ContextVar[dict] = ContextVar("mukade_limits", default={})
+
+
+def limit(name: str, default: float) -> float:
+    return ACTIVE_LIMITS.get().get(name, default)
 
 
 @dataclass(frozen=True)
@@ -64,7 +72,11 @@ def join(path: str, key: str | int) -> str:
 
 
 def suggest(key: str, known) -> str:
-    close = difflib.get_close_matches(key, list(known), n=1, cutoff=0.6)
+    known = list(known)
+    close = difflib.get_close_matches(key, known, n=1, cutoff=0.6)
+    if not close:
+        close = [k for k in known if key and k.startswith(key)][:1] if \
+            sum(k.startswith(key) for k in known) == 1 else []
     return f"; did you mean '{close[0]}'?" if close else ""
 
 
@@ -108,11 +120,18 @@ class Number(Spec):
     hi_open: bool = False
     integer: bool = False
     unit: str = ""
+    limit: str | None = None          # the upper bound is this named, raisable limit
+
+    @property
+    def top(self):
+        return limit(self.limit, self.hi) if self.limit else self.hi
 
     def expect(self) -> str:
         kind = "an integer" if self.integer else "a number"
         unit = f" ({self.unit})" if self.unit else ""
-        return f"{kind}{_interval(self.lo, self.hi, self.lo_open, self.hi_open)}{unit}"
+        raise_hint = f"; raise with --limit {self.limit}=N" if self.limit else ""
+        return (f"{kind}{_interval(self.lo, self.top, self.lo_open, self.hi_open)}{unit}"
+                f"{raise_hint}")
 
     def read(self, value):
         if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -123,8 +142,10 @@ class Number(Spec):
             return None, f"{show(value)} is not a finite number"
         if self.lo is not None and (value < self.lo or (self.lo_open and value == self.lo)):
             return None, f"{show(value)} is out of range"
-        if self.hi is not None and (value > self.hi or (self.hi_open and value == self.hi)):
-            return None, f"{show(value)} is out of range"
+        top = self.top
+        if top is not None and (value > top or (self.hi_open and value == top)):
+            return None, (f"{show(value)} is over the limit" if self.limit
+                          else f"{show(value)} is out of range")
         return (int(value) if self.integer else float(value)), None
 
 
@@ -204,9 +225,9 @@ def spec(kind: Spec, default: Any = REQUIRED):
 
 
 def num(default=REQUIRED, *, lo=None, hi=None, lo_open=False, hi_open=False, integer=False,
-        unit="", doc=""):
+        unit="", doc="", limit=None):
     return spec(Number(doc=doc, lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open,
-                       integer=integer, unit=unit), default)
+                       integer=integer, unit=unit, limit=limit), default)
 
 
 def text(default=REQUIRED, *, pattern=None, words="a string", max_length=200, doc=""):

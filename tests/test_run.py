@@ -47,7 +47,7 @@ def run_dir(tmp_path_factory):
 def test_files_and_manifest(run_dir):
     names = {"trajectory.npz", "metrics.json", "distances.csv", "distances.md", "manifest.json"}
     assert names <= {p.name for p in run_dir.iterdir()}
-    assert not [p for p in run_dir.iterdir() if p.name.startswith(".")]   # no temp files left
+    assert not [p for p in run_dir.rglob("*") if ".tmp-" in p.name]       # no temp files left
     manifest = json.loads((run_dir / "manifest.json").read_text())
     assert manifest["job"]["job"]["name"] == "short"
     assert manifest["job"]["models"][1]["paper_distance"] == 5.0
