@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 import multiprocessing
 import os
+import signal
 import socket
 from collections import deque
 from dataclasses import dataclass
@@ -92,12 +93,20 @@ def die_with_parent() -> None:
     threading.Thread(target=watch, daemon=True).start()
 
 
+def _terminated(*_) -> None:
+    from render.images import remove_partial
+    remove_partial()
+    os._exit(1)
+
+
 def _init_worker(plan) -> None:
     global _worker
     die_with_parent()
     # a Ctrl-C at the terminal goes to the parent only, which then stops the workers: Mitsuba
     # answers SIGINT by cutting a render short, which must never pass for a finished frame
     os.setpgrp()
+    # when the parent stops the pool, remove the file being written (if any), then end
+    signal.signal(signal.SIGTERM, _terminated)
     from .pictures import FrameWorker
     _worker = FrameWorker(plan)
 

@@ -228,13 +228,11 @@ class Job:
     def name(self) -> str:
         return self.job.name
 
-    def lane_x(self, index: int) -> float:
-        """Lane centres along x, the first model at the largest x: seen from above with the
-        travel direction pointing down the picture, the models read left to right A, B, C..."""
-        return ((len(self.models) - 1) / 2.0 - index) * self.lanes.spacing
-
     def model_specs(self, entries=None) -> list[ModelSpec]:
-        """The simulator's view of the models (default: the job's [[models]])."""
+        """The simulator's view of the models (default: the job's [[models]]).
+
+        Lane centres run along x, the first model at the largest x: seen from above with the
+        travel direction pointing down the picture, the models read left to right A, B, C..."""
         entries = self.models if entries is None else entries
         ik = IKSettings(iterations=self.ik.iterations, tolerance=self.ik.tolerance)
         centre = (len(entries) - 1) / 2.0

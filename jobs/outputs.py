@@ -51,23 +51,13 @@ def inside(path: Path, root: Path, what: str) -> None:
 _TEMP = re.compile(r"^\..+\.tmp-(\d+)(\.[A-Za-z0-9]+)?$")
 
 
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
 def remove_stale_temporaries(root: Path) -> int:
-    """Delete temporary files that a killed run left behind (their writer is gone)."""
+    """Delete the temporary files that an earlier, killed run left behind. Called with the
+    folder's lock held, so no live run is writing them."""
     removed = 0
     for folder in [root] + [p for p in root.iterdir() if p.is_dir() and not p.is_symlink()]:
         for path in folder.iterdir():
-            match = _TEMP.match(path.name)
-            if match and path.is_file() and not _alive(int(match.group(1))):
+            if _TEMP.match(path.name) and path.is_file():
                 path.unlink(missing_ok=True)
                 removed += 1
     return removed

@@ -26,6 +26,15 @@ class ImageWriteError(OSError):
     pass
 
 
+#: the temporary file being written right now (removed if the process is told to stop)
+writing: list[Path] = []
+
+
+def remove_partial() -> None:
+    for tmp in writing:
+        tmp.unlink(missing_ok=True)
+
+
 def write_image(path: Path, pixels: np.ndarray, fileformat: str | None = None) -> None:
     """Write (H, W, C) ``pixels`` (uint8 -> 8-bit, float -> half for EXR) atomically."""
     path = Path(path)
@@ -38,6 +47,7 @@ def write_image(path: Path, pixels: np.ndarray, fileformat: str | None = None) -
         buf.specmod().attribute("compression", "zip")
     elif fmt == "png":
         buf.specmod().attribute("png:compressionLevel", 3)     # ~20 % faster, ~10 % larger
+    writing.append(tmp)
     try:
         if not buf.write(str(tmp), dtype):
             raise ImageWriteError(f"cannot write {path}: {buf.geterror() or oiio.geterror()}")
@@ -45,6 +55,8 @@ def write_image(path: Path, pixels: np.ndarray, fileformat: str | None = None) -
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+    finally:
+        writing.remove(tmp)
 
 
 def read_image(path: Path) -> np.ndarray:

@@ -98,15 +98,6 @@ def _solve_legs(specs: Sequence[ModelSpec], kin: dict[str, np.ndarray]) -> dict:
     return out
 
 
-def simulate_model(spec: ModelSpec, times: np.ndarray) -> dict[str, np.ndarray]:
-    """Arrays of one model, shaped (F, N, ...); see :class:`Trajectory` for their meaning."""
-    run = _kinematics(spec, times)
-    legs = _solve_legs([spec], {k: v[None] for k, v in run.items() if k != "footholds"})
-    run.update({k: v[0] for k, v in legs.items()})
-    del run["heading"], run["foot_target"]
-    return run
-
-
 _PAD = {"foot_stance": False, "foothold_id": -1}
 
 
