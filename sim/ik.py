@@ -124,37 +124,42 @@ def ccd_planar_many(target: np.ndarray, lengths, start, lower, upper, iterations
     batch.
     """
     target = np.ascontiguousarray(target, dtype=np.float64).reshape(-1, 2)
-    scaled = target / cell
-    base = np.floor(scaled).astype(np.int64)
-    frac = scaled - base
-    cells, cell_of = _distinct_points(base)
-    offsets = np.array([[0, 0], [1, 0], [0, 1], [1, 1]])
-    grid, corner_of = _distinct_points((cells[:, None, :] + offsets[None]).reshape(-1, 2))
+    sx, sy = target[:, 0] / cell, target[:, 1] / cell
+    fx, fy = np.floor(sx), np.floor(sy)
+    bx, by = fx.astype(np.int64), fy.astype(np.int64)
+    fx, fy = sx - fx, sy - fy                                  # position inside the cell
+    cells, cell_of = _distinct_points(bx, by)
+    cx = (cells[:, 0, None] + np.array([0, 1, 0, 1])).ravel()
+    cy = (cells[:, 1, None] + np.array([0, 0, 1, 1])).ravel()
+    grid, corner_of = _distinct_points(cx, cy)
     # the corners' own error must stay well below the tolerance of the targets they start
     solved = ccd_planar(grid * cell, lengths, start, lower, upper, max(iterations, 200),
                         tolerance * 0.1).angles
     # bilinear in each cell: q00 + fx (q10 - q00) + fy (q01 - q00) + fx fy (q11 - q10 - q01 + q00)
     q = solved[corner_of.reshape(-1, 4)]                      # (cells, 4 corners, J)
-    coef = np.stack([q[:, 0], q[:, 1] - q[:, 0], q[:, 2] - q[:, 0],
-                     q[:, 3] - q[:, 1] - q[:, 2] + q[:, 0]], axis=1)[cell_of]
-    fx, fy = frac[:, 0, None], frac[:, 1, None]
-    begin = coef[:, 0] + fx * coef[:, 1] + fy * (coef[:, 2] + fx * coef[:, 3])
+    c0, c1, c2 = q[:, 0], q[:, 1] - q[:, 0], q[:, 2] - q[:, 0]
+    c3 = q[:, 3] - q[:, 1] - q[:, 2] + q[:, 0]
+    joints = q.shape[2]
+    begin = np.empty((len(target), joints))
+    for j in range(joints):
+        begin[:, j] = (c0[cell_of, j] + fx * c1[cell_of, j]
+                       + fy * (c2[cell_of, j] + fx * c3[cell_of, j]))
     return ccd_planar(target, lengths, begin, lower, upper, iterations, tolerance)
 
 
-def _distinct_points(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Distinct integer points (P, 2) and, for each input, the row of its point.
+def _distinct_points(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distinct integer points among (x, y) as (P, 2), and for each input the row of its point.
 
     A dense table over the points' bounding box when it is small (no sorting), else a sort."""
-    lo = points.min(axis=0)
-    span = points.max(axis=0) - lo + 1
-    if span[0] * span[1] <= 4 * len(points) + 1024:
-        flat = (points[:, 0] - lo[0]) * span[1] + (points[:, 1] - lo[1])
-        used = np.zeros(span[0] * span[1], dtype=bool)
+    x0, y0 = int(x.min()), int(y.min())
+    wide, high = int(x.max()) - x0 + 1, int(y.max()) - y0 + 1
+    if wide * high <= 4 * len(x) + 1024:
+        flat = (x - x0) * high + (y - y0)
+        used = np.zeros(wide * high, dtype=bool)
         used[flat] = True
         cells = np.flatnonzero(used)
         row = np.cumsum(used) - 1
-        grid = np.stack([cells // span[1] + lo[0], cells % span[1] + lo[1]], axis=-1)
+        grid = np.stack([cells // high + x0, cells % high + y0], axis=-1)
         return grid, row[flat]
-    grid, inverse = np.unique(points, axis=0, return_inverse=True)
+    grid, inverse = np.unique(np.stack([x, y], axis=-1), axis=0, return_inverse=True)
     return grid, inverse.reshape(-1)

@@ -59,6 +59,10 @@ class LeadPath:
     gait : the gait law (phase, leg yaw, heading).
     hip_offset, leg_reach : metres.
     origin : (2,) where the head's centre is at theta = 0 (t = 0).
+
+    Several models at once: give the gait's parameters, ``hip_offset`` and ``leg_reach`` as
+    arrays of shape (M, 1, ..., 1) and ``origin`` as (M, 1, ..., 1, 2); phases of shape
+    (M, ...) then broadcast model by model.
     """
 
     #: phase angle at which the arc-length table starts (start of stance interval 0)
@@ -67,28 +71,30 @@ class LeadPath:
     def __init__(self, gait: SineGait, hip_offset: float, leg_reach: float,
                  origin: np.ndarray | tuple[float, float] = (0.0, 0.0)):
         self.gait = gait
-        self.hip_offset = float(hip_offset)
-        self.leg_reach = float(leg_reach)
-        self.origin = np.asarray(origin, dtype=np.float64).reshape(2)
+        self.hip_offset = np.asarray(hip_offset, dtype=np.float64)
+        self.leg_reach = np.asarray(leg_reach, dtype=np.float64)
+        self.origin = np.asarray(origin, dtype=np.float64)
         half = 0.5 * np.pi
         f0 = self.foot_offsets(np.array(0.0))
         f1 = self.foot_offsets(np.array(half))
         f2 = self.foot_offsets(np.array(3 * half))
-        self._j0 = self.origin + f0[LEFT]            # interval 0 (left stance) contains t = 0
-        self._step_even = f1[RIGHT] - f1[LEFT]       # j_{2m+1} - j_{2m}
-        self._step_odd = f2[LEFT] - f2[RIGHT]        # j_{2m+2} - j_{2m+1}
+        # interval 0 (left stance) contains t = 0
+        self._j0 = self.origin + f0[..., LEFT, :]
+        self._step_even = f1[..., RIGHT, :] - f1[..., LEFT, :]     # j_{2m+1} - j_{2m}
+        self._step_odd = f2[..., LEFT, :] - f2[..., RIGHT, :]      # j_{2m+2} - j_{2m+1}
         self.cycle_displacement = self._step_even + self._step_odd
 
-    def right_offset(self, theta: np.ndarray, heading: np.ndarray | None = None) -> np.ndarray:
+    def right_offset(self, theta: np.ndarray, heading: np.ndarray | None = None,
+                     P: np.ndarray | None = None) -> np.ndarray:
         """(*S, 2) world-frame vector from the segment centre to the right foot tip.
 
         The left foot's is its negative: its hip and its L0 direction (eq. 3.4) are both the
         right one's mirrored through the centre."""
         theta = np.asarray(theta, dtype=np.float64)
-        P = np.sin(theta)
+        P = np.sin(theta) if P is None else P
         if heading is None:
             heading = self.gait.phi1 * P
-        local = self.leg_reach * leg_direction(P, self.gait.alpha)
+        local = leg_direction(P, self.gait.alpha) * self.leg_reach[..., None]
         local[..., 0] += self.hip_offset
         return rotate(local, heading)
 
@@ -108,8 +114,9 @@ class LeadPath:
         theta = np.asarray(theta, dtype=np.float64)
         k = interval_index(theta)
         side = stance_side(k)
-        heading = self.gait.heading(theta)
-        offset = self.right_offset(theta, heading)
+        P = np.sin(theta)
+        heading = self.gait.phi1 * P
+        offset = self.right_offset(theta, heading, P)
         hold = self.foothold(k)
         right = (side == RIGHT)[..., None]
         signed = np.where(right, offset, -offset)          # centre to the stance foot

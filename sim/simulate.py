@@ -8,8 +8,8 @@ from typing import Sequence
 import numpy as np
 
 from .follow import ArcTable, follower_phases, stationary_shift
-from .gait import LEFT, RIGHT
-from .lead import LeadPath, rotate
+from .gait import LEFT, RIGHT, SineGait
+from .lead import LeadPath
 from .legs import IKLegs
 from .model import ModelSpec
 from .trajectory import DIMENSION_KEYS, Trajectory
@@ -25,54 +25,79 @@ def sample_times(duration: float, fps: float) -> np.ndarray:
     return np.arange(frames + 1, dtype=np.float64) / fps
 
 
-def _kinematics(spec: ModelSpec, times: np.ndarray) -> dict:
-    """Body poses, stance and foot targets of one model, (F, N, ...) arrays."""
-    d, g = spec.dims, spec.gait
-    law = spec.gait_law()
-    lead = LeadPath(law, d.hip_offset, d.leg_reach, origin=(spec.lane_x, 0.0))
-    table = ArcTable(lead)
-    phases = follower_phases(table, law.theta(times), d.segments, d.segment_spacing)
+def _column(values, dtype=np.float64) -> np.ndarray:
+    """Per-model values as an (M, 1, 1) array, to broadcast over (M, F, N)."""
+    return np.asarray(values, dtype=dtype)[:, None, None]
+
+
+def _kinematics(models: Sequence[ModelSpec], times: np.ndarray) -> dict[str, np.ndarray]:
+    """Body poses, stance and foot targets of every model, (M, F, N, ...) arrays (N: the
+    largest model's segments; the others padded), and each model's foothold table."""
+    M, F = len(models), len(times)
+    n_max = max(spec.dims.segments for spec in models)
+    laws = [spec.gait_law() for spec in models]
+    leads = [LeadPath(law, s.dims.hip_offset, s.dims.leg_reach, origin=(s.lane_x, 0.0))
+             for law, s in zip(laws, models)]
+    phases = np.empty((M, F, n_max))
+    shift = np.zeros((M, n_max, 2))
+    tables = []
+    for m, (spec, law, lead) in enumerate(zip(models, laws, leads)):
+        d = spec.dims
+        table = ArcTable(lead)
+        tables.append(table)
+        phases[m, :, :d.segments] = follower_phases(table, law.theta(times), d.segments,
+                                                    d.segment_spacing)
+        phases[m, :, d.segments:] = phases[m, :, d.segments - 1:d.segments]   # padding
+        shift[m, :d.segments] = stationary_shift(table, d.segments, d.segment_spacing)
+
+    # the head's closed form, every model at once: parameters broadcast as (M, 1, 1)
+    gait = SineGait(cycle_speed=_column([g.cycle_speed for g in laws]),
+                    alpha=_column([g.alpha for g in laws]), phi1=_column([g.phi1 for g in laws]))
+    lead = LeadPath(gait, _column([s.dims.hip_offset for s in models]),
+                    _column([s.dims.leg_reach for s in models]),
+                    origin=np.array([[s.lane_x, 0.0] for s in models])[:, None, None, :])
     pose = lead.pose(phases)
-    shift = stationary_shift(table, d.segments, d.segment_spacing)
-    body_xy = pose.body + shift
-    feet_xy = pose.feet + shift[:, None, :]
+    body_xy = pose.body + shift[:, None]
+    feet_xy = pose.feet + shift[:, None, :, None, :]
 
-    stance = np.stack([pose.stance == LEFT, pose.stance == RIGHT], axis=-1)   # (F, N, 2)
-    lift = g.swing_height * np.sin(np.pi * pose.progress) ** 2
+    stance = np.stack([pose.stance == LEFT, pose.stance == RIGHT], axis=-1)   # (M, F, N, 2)
+    lift = _column([s.gait.swing_height for s in models]) * np.sin(np.pi * pose.progress) ** 2
     targets = np.concatenate([feet_xy, np.where(stance, 0.0, lift[..., None])[..., None]], axis=-1)
+    height = _column([s.dims.body_height for s in models])
+    body = np.concatenate([body_xy, np.broadcast_to(height, body_xy.shape[:-1])[..., None]],
+                          axis=-1)
+    forward = np.zeros(body.shape)
+    forward[..., 0], forward[..., 1] = -np.sin(pose.heading), np.cos(pose.heading)
 
-    first = int(pose.interval.min())
-    holds = lead.foothold(np.arange(first, int(pose.interval.max()) + 1))
-    ids = pose.interval - first
-    if not table.moving:
-        # nobody travels, so nobody inherits: each segment stands on footholds of its own
-        ids = ids + len(holds) * np.arange(d.segments)
-        holds = (holds[None] + shift[:, None, :]).reshape(-1, 2)
-    body = np.concatenate([body_xy, np.full(body_xy.shape[:-1] + (1,), d.body_height)], axis=-1)
-    forward = rotate(np.array([0.0, 1.0]), pose.heading)
-    forward = np.concatenate([forward, np.zeros(forward.shape[:-1] + (1,))], axis=-1)
+    ids = np.empty(pose.interval.shape, dtype=np.int64)
+    holds = []
+    for m, (spec, lead_m, table) in enumerate(zip(models, leads, tables)):
+        n = spec.dims.segments
+        k = pose.interval[m, :, :n]
+        first = int(k.min())
+        h = lead_m.foothold(np.arange(first, int(k.max()) + 1))
+        ids[m, :, :n] = k - first
+        if not table.moving:
+            # nobody travels, so nobody inherits: each segment stands on footholds of its own
+            ids[m, :, :n] += len(h) * np.arange(n)
+            h = (h[None] + shift[m, :n, None, :]).reshape(-1, 2)
+        holds.append(np.concatenate([h, np.zeros((len(h), 1))], axis=-1))
+    foothold_id = np.where(stance, ids[..., None], -1)
+
+    for m, spec in enumerate(models):                       # padded segments: no data
+        n = spec.dims.segments
+        if n < n_max:
+            for a in (body, forward, targets, phases):
+                a[m, :, n:] = np.nan
+            stance[m, :, n:] = False
+            foothold_id[m, :, n:] = -1
+    k_max = max(len(h) for h in holds)
+    footholds = np.full((M, k_max, 3), np.nan)
+    for m, h in enumerate(holds):
+        footholds[m, :len(h)] = h
     return dict(body_position=body, body_forward=forward, phase=phases, heading=pose.heading,
-                foot_stance=stance, foot_target=targets,
-                foothold_id=np.where(stance, ids[..., None], -1),
-                footholds=np.concatenate([holds, np.zeros((len(holds), 1))], axis=-1))
-
-
-def _stack(runs: list[dict], keys, n_max: int, k_max: int) -> dict[str, np.ndarray]:
-    """Stack per-model arrays into (M, ...) ones, padding segments (and footholds) to size."""
-    stacked = {}
-    for key in keys:
-        axis = 0 if key == "footholds" else 1
-        size = k_max if key == "footholds" else n_max
-        parts = []
-        for run in runs:
-            a = run[key]
-            if a.shape[axis] < size:
-                pad = [(0, 0)] * a.ndim
-                pad[axis] = (0, size - a.shape[axis])
-                a = np.pad(a, pad, constant_values=_PAD.get(key, np.nan))
-            parts.append(a)
-        stacked[key] = np.stack(parts)
-    return stacked
+                foot_stance=stance, foot_target=targets, foothold_id=foothold_id,
+                footholds=footholds)
 
 
 def _solve_legs(specs: Sequence[ModelSpec], kin: dict[str, np.ndarray]) -> dict:
@@ -98,9 +123,6 @@ def _solve_legs(specs: Sequence[ModelSpec], kin: dict[str, np.ndarray]) -> dict:
     return out
 
 
-_PAD = {"foot_stance": False, "foothold_id": -1}
-
-
 def simulate(models: Sequence[ModelSpec], times: np.ndarray, fps: float) -> Trajectory:
     """Simulate every model at ``times`` (seconds, starting at 0) and stack the results.
 
@@ -110,10 +132,7 @@ def simulate(models: Sequence[ModelSpec], times: np.ndarray, fps: float) -> Traj
     if not models:
         raise ValueError("simulate needs at least one model")
     times = np.asarray(times, dtype=np.float64)
-    runs = [_kinematics(spec, times) for spec in models]
-    n_max = max(spec.dims.segments for spec in models)
-    k_max = max(len(run["footholds"]) for run in runs)
-    stacked = _stack(runs, runs[0].keys(), n_max, k_max)
+    stacked = _kinematics(models, times)
     stacked.update(_solve_legs(models, stacked))
     del stacked["heading"], stacked["foot_target"]
 
