@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import sys
 import time
-from pathlib import Path
 from collections import defaultdict
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -257,17 +257,13 @@ def render_pictures(job: Job, traj: Trajectory, out: OutputDir, variant: str | N
             timings["collect_s"] += t2 - t0
             timings["encode_s"] += t3 - t2
             progress.update()
-    except KeyboardInterrupt:
+    except BaseException as exc:
         progress.finish()
         if video is not None:
             video.abort()
-        stream.close()
-        raise Interrupted(finished, len(order)) from None
-    except BaseException:
-        progress.finish()
-        if video is not None:
-            video.abort()
-        stream.close()
+        stream.close()                               # stops the workers
+        if isinstance(exc, KeyboardInterrupt):
+            raise Interrupted(finished, len(order)) from None
         raise
     timings["frames_s"] = progress.finish()
     if job.render.frames:
@@ -275,8 +271,7 @@ def render_pictures(job: Job, traj: Trajectory, out: OutputDir, variant: str | N
     if job.render.keep_exr:
         out.record_group("raw/", len(order), "linear renders, frame_NNNNN.exr")
     result = PictureResult(variant=variant, width=width, height=height, spp=spp,
-                           rendered=len(todo), timings=dict(timings))
-    result.resumed = len(done)
+                           rendered=len(todo), timings=dict(timings), resumed=len(done))
     if video is not None:
         t0 = time.perf_counter()
         result.video = video.close()

@@ -54,96 +54,105 @@ def execute(job: Job, out_dir: Path, *, command: list[str] | None = None,
     options : a :class:`jobs.executors.RunOptions` (executor, workers, force).
     confine : a folder the output must stay inside (links out of it are refused).
     """
-    started = _now()
-    clock = time.perf_counter()
     out = OutputDir(out_dir, confine=confine)
     out.prepare()
+    run = _Run(job, out, _now(), time.perf_counter(), command, list(overrides or []), log,
+               options)
     try:
-        return _execute(job, out, started, clock, command, overrides, pictures, export_meshes,
-                        log, options)
+        if job.sweep is not None:
+            return run.sweep(pictures)
+        return run.models(pictures, export_meshes)
     finally:
         out.release()
 
 
-def _execute(job, out, started, clock, command, overrides, pictures, export_meshes, log,
-             options) -> RunResult:
-    if job.sweep is not None:
-        return _execute_sweep(job, out, started, clock, command, overrides, pictures, log,
-                              options)
+@dataclass
+class _Run:
+    """One execution of a job into its (locked) output folder."""
 
-    t0 = time.perf_counter()
-    traj = simulate_job(job)
-    metrics = run_metrics(traj)
-    timings = {"simulate_s": time.perf_counter() - t0}
-    paper = {m.label: m.paper_distance for m in job.models if not math.isnan(m.paper_distance)}
-    metrics["job"] = job.name
-    for row in metrics["models"]:
-        row["paper_distance_m"] = paper.get(row["label"])
+    job: Job
+    out: OutputDir
+    started: str
+    clock: float
+    command: list[str] | None
+    overrides: list[str]
+    log: TextIO
+    options: object
 
-    out.write_bytes("trajectory.npz", traj.to_bytes())
-    out.write_json("metrics.json", metrics)
-    out.write_text("distances.csv", distances_csv(metrics, paper))
-    out.write_text("distances.md", distances_markdown(metrics, paper, job.job.title or job.name))
+    def models(self, pictures: bool, export_meshes: str | None) -> RunResult:
+        job, out = self.job, self.out
+        t0 = time.perf_counter()
+        traj = simulate_job(job)
+        metrics = run_metrics(traj)
+        timings = {"simulate_s": time.perf_counter() - t0}
+        paper = {m.label: m.paper_distance for m in job.models
+                 if not math.isnan(m.paper_distance)}
+        metrics["job"] = job.name
+        for row in metrics["models"]:
+            row["paper_distance_m"] = paper.get(row["label"])
 
-    result = RunResult(out=out, trajectory=traj, metrics=metrics, timings=timings)
-    render_info = None
-    if pictures or export_meshes:
-        from . import pictures as pics                    # the renderer is imported on demand
-        if export_meshes:
-            t0 = time.perf_counter()
-            pics.export_meshes(job, traj, out, export_meshes, log=log)
-            timings["export_meshes_s"] = time.perf_counter() - t0
-        if pictures:
-            made = pics.render_pictures(job, traj, out, log=log, options=options)
-            result.pictures = made
-            width, height, spp = made.width, made.height, made.spp
-            render_info = {"variant": made.variant, "width": width, "height": height,
-                           "render_threads_per_worker": 1,
-                           "spp": spp, "frames_rendered": made.rendered,
-                           "frames_resumed": made.resumed,
-                           "timings": made.timings, "video": made.video}
-            timings["pictures_s"] = made.timings["total_s"]
-    timings["total_s"] = time.perf_counter() - clock
-    _manifest(job, out, started, command, overrides, timings, render_info=render_info)
-    return result
+        out.write_bytes("trajectory.npz", traj.to_bytes())
+        out.write_json("metrics.json", metrics)
+        out.write_text("distances.csv", distances_csv(metrics, paper))
+        out.write_text("distances.md", distances_markdown(metrics, paper,
+                                                          job.job.title or job.name))
+        result = RunResult(out=out, trajectory=traj, metrics=metrics, timings=timings)
+        render_info = None
+        if pictures or export_meshes:
+            from . import pictures as pics                # the renderer is imported on demand
+            if export_meshes:
+                t0 = time.perf_counter()
+                pics.export_meshes(job, traj, out, export_meshes, log=self.log)
+                timings["export_meshes_s"] = time.perf_counter() - t0
+            if pictures:
+                made = pics.render_pictures(job, traj, out, log=self.log, options=self.options)
+                result.pictures = made
+                render_info = {"variant": made.variant, "width": made.width,
+                               "height": made.height, "spp": made.spp,
+                               "render_threads_per_worker": 1,
+                               "frames_rendered": made.rendered,
+                               "frames_resumed": made.resumed, "timings": made.timings,
+                               "video": made.video}
+                timings["pictures_s"] = made.timings["total_s"]
+        self.manifest(timings, render=render_info)
+        return result
 
+    def sweep(self, pictures: bool) -> RunResult:
+        from .sweep import best_job, run_sweep
+        job, out = self.job, self.out
+        workers = self.options.workers if self.options is not None else None
+        summary, entries, table = run_sweep(job, out, workers=workers)
+        timings = {"simulate_s": summary["simulate_s"]}
+        result = RunResult(out=out, trajectory=None, metrics={"sweep": summary},
+                           timings=timings)
+        if pictures and job.sweep.best:
+            sub = execute(best_job(job, entries, table), out.root / "best",
+                          command=self.command, overrides=self.overrides, pictures=True,
+                          log=self.log, options=self.options, confine=out.root)
+            result.pictures = sub.pictures
+            out.record_group("best/", len(sub.out.written), "the fastest mixes, rendered")
+        self.manifest(timings, sweep=summary)
+        return result
 
-def _manifest(job, out, started, command, overrides, timings, render_info=None, sweep=None):
-    out.write_json("manifest.json", {
-        "mukade": package_versions().get("mukade"),
-        "command": command,
-        "job_file": job.source,
-        "overrides": list(overrides or []),
-        "job": job.to_dict(),
-        "versions": package_versions(),
-        "git": git_commit(),
-        "code": code_version(),
-        "started": started,
-        "finished": _now(),
-        "timings": timings,
-        "render": render_info,
-        "sweep": sweep,
-        "outputs": list(out.written),
-    })
-
-
-def _execute_sweep(job, out, started, clock, command, overrides, pictures, log, options):
-    from .sweep import best_job, run_sweep
-    workers = options.workers if options is not None else None
-    summary, entries, table = run_sweep(job, out, workers=workers)
-    timings = {"simulate_s": summary["simulate_s"]}
-    result = RunResult(out=out, trajectory=None, metrics={"sweep": summary}, timings=timings)
-    if pictures and job.sweep.best:
-        best = best_job(job, entries, table)
-        sub = execute(best, out.root / "best", command=command, overrides=overrides,
-                      pictures=True, log=log, options=options, confine=out.root)
-        result.pictures = sub.pictures
-        out.record_group("best/", len(sub.out.written), "the fastest mixes, rendered")
-    timings["total_s"] = time.perf_counter() - clock
-    sweep_info = {k: v for k, v in summary.items() if k != "best"}
-    sweep_info["best"] = summary["best"]
-    _manifest(job, out, started, command, overrides, timings, sweep=sweep_info)
-    return result
+    def manifest(self, timings: dict, render: dict | None = None,
+                 sweep: dict | None = None) -> None:
+        timings["total_s"] = time.perf_counter() - self.clock
+        self.out.write_json("manifest.json", {
+            "mukade": package_versions().get("mukade"),
+            "command": self.command,
+            "job_file": self.job.source,
+            "overrides": self.overrides,
+            "job": self.job.to_dict(),
+            "versions": package_versions(),
+            "git": git_commit(),
+            "code": code_version(),
+            "started": self.started,
+            "finished": _now(),
+            "timings": timings,
+            "render": render,
+            "sweep": sweep,
+            "outputs": list(self.out.written),
+        })
 
 
 def sweep_summary(summary: dict) -> str:
