@@ -14,7 +14,6 @@ from render.video import VideoError
 
 from .executors import ExecutorError, FrameFailed, Interrupted, RunOptions
 from .loader import JobFileError, load_job, parse_limits
-
 from .outputs import OutputError
 from .run import OUTPUT_ROOT, default_output, execute, summary_table, sweep_summary
 
@@ -123,8 +122,9 @@ def positive_int(text: str) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="mukade", description="Centipede walking with body undulation: simulate a job "
-        "file's models and write trajectories, metrics and the thesis' distance tables.")
+        prog="mukade", description="Centipede walking with body undulation: simulate the "
+        "models of a job file, render them side by side (frames, stills, figure, video), and "
+        "write trajectories, metrics and the thesis' distance tables; or sweep many mixes.")
     from importlib import metadata
     try:
         version = metadata.version("mukade")
