@@ -1,14 +1,15 @@
 """Throughput of the executors, the main job's wall time, its peak memory, and sweep speed.
 
 Prints, on the verification-1 scene at 960x540 with the default preset:
-  - frames per second with 1 and 2 local workers (target: 2 workers >= 1.7x one),
+  - frames per second with 1 and 2 local workers (target: 2 workers >= 1.7x one), steady
+    (from the difference of a short and a long run) and with the workers' start-up,
   - the same through a local Ray instance with 2 workers (target: >= 0.8x the local figure),
   - the end-to-end wall time of the README's main job (target: <= 3 minutes on 2 cores), and
     the peak resident memory of its processes,
   - sweep throughput: simulations per second of jobs/paper/sweep.toml.
 Every figure is measured with `mukade` runs in fresh output folders (`--force`, no resume).
 
-    python benchmarks/bench_scale.py [--frames 90] [--skip-ray] [--skip-main]
+    python benchmarks/bench_scale.py [--frames 120] [--skip-ray] [--skip-main]
 """
 
 from __future__ import annotations
@@ -38,37 +39,44 @@ def run(args: list[str]) -> tuple[float, dict]:
     return wall, json.loads((out / "manifest.json").read_text())
 
 
-def frames_per_second(tmp: Path, name: str, frames: int, extra: list[str]) -> float:
+def _frames_time(tmp: Path, name: str, frames: int, extra: list[str]) -> tuple[int, float]:
     out = tmp / name
-    duration = frames / 30
     _, manifest = run(["run", str(ROOT / "jobs/paper/verification1.toml"), "--out", str(out),
-                       "--force", "--set", f"job.duration={duration:g}", "--set",
+                       "--force", "--set", f"job.duration={frames / 30:g}", "--set",
                        "stills.times=[]", "--set", "stills.contact_sheet=0", *extra])
-    timings = manifest["render"]["timings"]
-    return manifest["render"]["frames_rendered"] / timings["frames_s"]
+    return manifest["render"]["frames_rendered"], manifest["render"]["timings"]["frames_s"]
+
+
+def frames_per_second(tmp: Path, name: str, frames: int, extra: list[str]) -> tuple[float, float]:
+    """(steady frames/s, frames/s with start-up): the steady figure is the difference of a
+    short and a long run, so the workers' fixed start-up (spawn, scene, first kernels) cancels."""
+    n1, t1 = _frames_time(tmp, name + "-short", frames // 4, extra)
+    n2, t2 = _frames_time(tmp, name, frames, extra)
+    return (n2 - n1) / (t2 - t1), n2 / t2
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--frames", type=int, default=90)
+    parser.add_argument("--frames", type=int, default=120)
     parser.add_argument("--skip-ray", action="store_true")
     parser.add_argument("--skip-main", action="store_true")
     args = parser.parse_args()
     checks = {}
     with tempfile.TemporaryDirectory() as tmp_name:
         tmp = Path(tmp_name)
-        one = frames_per_second(tmp, "w1", args.frames, ["--workers", "1"])
-        two = frames_per_second(tmp, "w2", args.frames, ["--workers", "2"])
-        print(f"local, 1 worker:  {one:.2f} frames/s")
-        print(f"local, 2 workers: {two:.2f} frames/s  ({two / one:.2f}x one worker)")
+        one, one_all = frames_per_second(tmp, "w1", args.frames, ["--workers", "1"])
+        two, two_all = frames_per_second(tmp, "w2", args.frames, ["--workers", "2"])
+        print(f"local, 1 worker:  {one:.2f} frames/s steady ({one_all:.2f} with start-up)")
+        print(f"local, 2 workers: {two:.2f} frames/s steady ({two_all:.2f} with start-up), "
+              f"{two / one:.2f}x one worker")
         checks["2 workers >= 1.7x one"] = two >= 1.7 * one
         if not args.skip_ray:
             try:
                 import ray  # noqa: F401
-                ray_fps = frames_per_second(tmp, "ray", args.frames,
-                                            ["--executor", "ray", "--workers", "2"])
-                print(f"ray (local instance), 2 workers: {ray_fps:.2f} frames/s  "
-                      f"({ray_fps / two:.2f}x local)")
+                ray_fps, ray_all = frames_per_second(tmp, "ray", args.frames,
+                                                     ["--executor", "ray", "--workers", "2"])
+                print(f"ray (local instance), 2 workers: {ray_fps:.2f} frames/s steady "
+                      f"({ray_all:.2f} with start-up), {ray_fps / two:.2f}x local")
                 checks["ray >= 0.8x local"] = ray_fps >= 0.8 * two
             except ImportError:
                 print("ray: not installed (pip install 'mukade[ray]'), skipped")
