@@ -15,8 +15,8 @@ Every figure is measured with `mukade` runs in fresh output folders (`--force`, 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
-import os
 import resource
 import subprocess
 import sys
@@ -71,15 +71,14 @@ def main() -> int:
               f"{two / one:.2f}x one worker")
         checks["2 workers >= 1.7x one"] = two >= 1.7 * one
         if not args.skip_ray:
-            try:
-                import ray  # noqa: F401
+            if importlib.util.find_spec("ray") is None:
+                print("ray: not installed (pip install 'mukade[ray]'), skipped")
+            else:
                 ray_fps, ray_all = frames_per_second(tmp, "ray", args.frames,
                                                      ["--executor", "ray", "--workers", "2"])
                 print(f"ray (local instance), 2 workers: {ray_fps:.2f} frames/s steady "
                       f"({ray_all:.2f} with start-up), {ray_fps / two:.2f}x local")
                 checks["ray >= 0.8x local"] = ray_fps >= 0.8 * two
-            except ImportError:
-                print("ray: not installed (pip install 'mukade[ray]'), skipped")
         if not args.skip_main:
             before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
             wall, manifest = run(["run", str(ROOT / "jobs/paper/verification1.toml"),

@@ -242,7 +242,6 @@ def render_pictures(job: Job, traj: Trajectory, out: OutputDir, variant: str | N
                     timings[key] += dt
                 ledger.record(f, {name: None for name in files_of(f)})
                 finished += 1
-            t1 = time.perf_counter()
             if f in still_frames:
                 stills[f] = display
                 if primary(f) != f"stills/{frame_name(f)}":

@@ -123,7 +123,7 @@ class FrameRenderer:
         return T(camera.to_world().tolist())
 
     def _mesh(self, ident, faces, vertices, colour):
-        mi, dr = self.mi, self.dr
+        mi = self.mi
         mesh = mi.Mesh(ident, len(vertices), len(faces), has_vertex_normals=True,
                        props=self._bsdf_props(colour))
         p = mi.traverse(mesh)

@@ -13,7 +13,6 @@ import pytest
 from jobs.cli import main
 from jobs.loader import JobFileError, load_job
 
-from conftest import ROOT
 
 TINY = """
 [job]

@@ -8,7 +8,7 @@ from jobs.loader import load_job
 from jobs.pictures import Scene
 from jobs.run import simulate_job
 from render.composite import to_srgb8
-from render.images import read_image, write_image
+from render.images import write_image
 from render.mitsuba_scene import FrameRenderer
 from scene.ground import LINE_WIDTH, START_WIDTH
 
@@ -74,10 +74,10 @@ def test_lines_appear_where_the_camera_projects_them(v1_small):
     x = scene.track.x_max - 0.3            # just inside the lines' left end (+x is image left)
     for y in scene.track.lines:
         half = (START_WIDTH if y == 0 else LINE_WIDTH) / 2
-        (px, py), depth = cam.project(np.array([x, y, 0.0]))
+        (px, _), depth = cam.project(np.array([x, y, 0.0]))
         (_, near), _ = cam.project(np.array([x, y - half, 0.0]))
         (_, far), _ = cam.project(np.array([x, y + half, 0.0]))
-        col, row = int(px), int(py)
+        col = int(px)
         above, below = int(np.floor(min(near, far))) - 3, int(np.ceil(max(near, far))) + 3
         if depth <= 0 or not (0 <= above and below < H and 0 <= col < W):
             continue
