@@ -47,7 +47,7 @@ def test_reference_thumbnails(name, frames, llvm_variant, regen_thumbnails):
     import OpenImageIO as oiio
     job, traj, scene = paper_scene(name, THUMB_W, THUMB_H)
     renderer = FrameRenderer(llvm_variant, scene.meshes(frames[0]), scene.cameras[frames[0]],
-                             THUMB_SPP)
+                             THUMB_SPP, threads=1)         # one thread: the same bits each time
     for f in frames:
         renderer.update(scene.poser.pose(f), scene.cameras[f])
         image = to_srgb8(renderer.render(f))
