@@ -12,7 +12,8 @@ from pathlib import Path
 from render.backend import BackendError
 from render.video import VideoError
 
-from .executors import ExecutorError, FrameFailed, Interrupted, RunOptions
+from .executors import EXECUTORS, ExecutorError, FrameFailed, Interrupted, RunOptions
+from .job import QUALITY, VARIANT_CHOICES
 from .loader import JobFileError, load_job, parse_limits
 from .outputs import OutputError
 from .run import OUTPUT_ROOT, default_output, execute, summary_table, sweep_summary
@@ -161,11 +162,11 @@ def build_parser() -> argparse.ArgumentParser:
                 cmd_simulate)
     p = job_command("run", "run the whole job: simulation, frames, stills, figure, contact "
                     "sheet and video", cmd_run)
-    p.add_argument("--variant", choices=("auto", "cuda_ad_rgb", "llvm_ad_rgb", "scalar_rgb"),
+    p.add_argument("--variant", choices=VARIANT_CHOICES,
                    help="Mitsuba variant (same as --set render.variant=...)")
-    p.add_argument("--quality", choices=("draft", "preview", "final"),
+    p.add_argument("--quality", choices=tuple(QUALITY),
                    help="render preset (same as --set render.quality=...)")
-    p.add_argument("--executor", choices=("local", "ray"), default="local",
+    p.add_argument("--executor", choices=EXECUTORS, default="local",
                    help="render on local worker processes (default) or on a Ray cluster")
     p.add_argument("--address", metavar="ADDR",
                    help="with --executor ray: the cluster to join (default: start a local "

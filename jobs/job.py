@@ -10,6 +10,8 @@ import math
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
 
+from render.backend import AUTO, VARIANTS
+from render.video import X264_PRESETS
 from sim.model import Dimensions, GaitSettings, IKSettings, ModelSpec
 
 from .schema import (Number, Problems, choice, flag, join, keys_of, limit, num, numbers,
@@ -102,9 +104,7 @@ class Lanes:
 
 
 QUALITY = {"draft": (480, 270, 1), "preview": (960, 540, 9), "final": (1920, 1080, 16)}
-VARIANT_CHOICES = ("auto", "cuda_ad_rgb", "llvm_ad_rgb", "scalar_rgb")
-X264_PRESETS = ("ultrafast", "superfast", "veryfast", "faster", "fast", "medium", "slow",
-                "slower", "veryslow")
+VARIANT_CHOICES = (AUTO,) + VARIANTS
 
 
 @dataclass(frozen=True)

@@ -101,12 +101,8 @@ class OutputDir:
         self._lock = None
 
     def prepare(self) -> None:
-        if self.confine is not None:
+        if self.confine is not None:                 # links followed: a link out is refused
             inside(self.root, self.confine, "the output folder")
-        if self.root.is_symlink():
-            target = os.path.realpath(self.root)
-            if self.confine is not None:
-                inside(Path(target), self.confine, "the output folder")
         self.root.mkdir(parents=True, exist_ok=True)
         real = Path(os.path.realpath(self.root))
         for name in SUBFOLDERS:

@@ -11,13 +11,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sim.gait import SIDE_SIGN
 from sim.model import Dimensions
 from sim.trajectory import DIMENSION_KEYS, Trajectory
 
 from .templates import PartSet, part_set
 
 UP = np.array([0.0, 0.0, 1.0])
-SIDE_SIGN = np.array([-1.0, 1.0])
 
 
 @dataclass(frozen=True)
@@ -44,11 +44,16 @@ def _stack_faces(template_faces: np.ndarray, copies: int, vertex_count: int,
     return (template_faces[None] + offsets[:, None, None]).reshape(-1, 3)
 
 
+def _right_of(forward: np.ndarray) -> np.ndarray:
+    """(n, 3) the segments' right axes (x of the segment frame) from their forward axes."""
+    return np.stack([forward[:, 1], -forward[:, 0], np.zeros(len(forward))], axis=-1)
+
+
 def leg_points(body: np.ndarray, forward: np.ndarray, angles: np.ndarray,
                dims: Dimensions) -> np.ndarray:
     """(n, 2, 4, 3) hip, end of L0, knee and foot tip of every leg, by forward kinematics of the
     joint angles. body, forward : (n, 3); angles : (n, 2, 3)."""
-    right = np.stack([forward[:, 1], -forward[:, 0], np.zeros(len(forward))], axis=-1)
+    right = _right_of(forward)
     out = SIDE_SIGN[None, :, None] * right[:, None, :]                     # (n, 2, 3)
     yaw, q1, q2 = angles[..., 0], angles[..., 1], angles[..., 2]
     d = np.cos(yaw)[..., None] * out + np.sin(yaw)[..., None] * forward[:, None, :]
@@ -85,7 +90,7 @@ class _ModelPoser:
         n, p = self.n, self.parts
         body = traj.body_position[self.m, f, :n]
         forward = traj.body_forward[self.m, f, :n]
-        right = np.stack([forward[:, 1], -forward[:, 0], np.zeros(n)], axis=-1)
+        right = _right_of(forward)
         frames = np.stack([right, forward, np.broadcast_to(UP, (n, 3))], axis=1)  # (n, 3, 3)
         segs = body[:, None, :] + p.segment.vertices @ frames
         head = body[0] + p.head.vertices @ frames[0]

@@ -85,9 +85,6 @@ class SineGait:
     def theta(self, t: np.ndarray) -> np.ndarray:
         return self.cycle_speed * np.pi * np.asarray(t, dtype=np.float64)
 
-    def heading(self, theta: np.ndarray) -> np.ndarray:
-        return heading_angle(phase_value(theta), self.phi1)
-
     def leg_directions(self, theta: np.ndarray) -> np.ndarray:
         """(..., 2 sides, 2) unit L0 directions of both legs in the segment frame."""
         right = leg_direction(phase_value(theta), self.alpha)

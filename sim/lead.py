@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .gait import (LEFT, RIGHT, SineGait, interval_index, interval_start, leg_direction,
-                   stance_side)
+from .gait import (LEFT, RIGHT, SineGait, heading_angle, interval_index, interval_start,
+                   leg_direction, stance_side)
 
 
 def rotate(v: np.ndarray, angle: np.ndarray) -> np.ndarray:
@@ -93,7 +93,7 @@ class LeadPath:
         theta = np.asarray(theta, dtype=np.float64)
         P = np.sin(theta) if P is None else P
         if heading is None:
-            heading = self.gait.phi1 * P
+            heading = heading_angle(P, self.gait.phi1)
         local = leg_direction(P, self.gait.alpha) * self.leg_reach[..., None]
         local[..., 0] += self.hip_offset
         return rotate(local, heading)
@@ -115,7 +115,7 @@ class LeadPath:
         k = interval_index(theta)
         side = stance_side(k)
         P = np.sin(theta)
-        heading = self.gait.phi1 * P
+        heading = heading_angle(P, self.gait.phi1)
         offset = self.right_offset(theta, heading, P)
         hold = self.foothold(k)
         right = (side == RIGHT)[..., None]
