@@ -171,8 +171,10 @@ def test_a_folder_never_holds_two_runs(tiny_job, tmp_path, llvm_variant):
     assert main(["run", str(long), "--out", str(out), "-q"]) == 0
     assert len(list((out / "frames").glob("*.png"))) == 20
     # a rerun with other settings, stopped part-way, leaves no manifest of the old settings
+    killed = tiny_job("job.duration=20", "stills.times=[0.5]", "render.spp=4",
+                      name="killed.toml")
     other = tiny_job("job.duration=1", "stills.times=[0.5]", "render.spp=4", name="other.toml")
-    run = subprocess.Popen([MUKADE, "run", str(other), "--out", str(out)],
+    run = subprocess.Popen([MUKADE, "run", str(killed), "--out", str(out)],
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     ledger = out / ".mukade" / "frames.jsonl"
     before = ledger.read_text()
@@ -308,7 +310,7 @@ def test_a_stop_signal_stops_cleanly_and_the_run_resumes(sig, status, words, tin
 
 
 def test_a_stop_while_the_workers_start_prints_one_line(tiny_job, tmp_path, llvm_variant):
-    job = tiny_job("job.duration=5", "stills.times=[]")
+    job = tiny_job("job.duration=60", "stills.times=[]", "render.spp=4")   # still running
     for delay in (0.8, 1.2, 1.6, 2.0):
         run = subprocess.Popen([MUKADE, "run", str(job), "--out", str(tmp_path / f"o{delay}")],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
@@ -317,5 +319,5 @@ def test_a_stop_while_the_workers_start_prints_one_line(tiny_job, tmp_path, llvm
         os.killpg(run.pid, signal.SIGINT)
         _, err = run.communicate(timeout=60)
         lines = [line for line in err.splitlines() if not line.startswith("rendering")]
-        assert run.returncode in (0, 130), err
+        assert run.returncode == 130, err
         assert "Traceback" not in err and len(lines) <= 1, err
