@@ -39,7 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .follow import STATIONARY_LAG, ArcTable
-from .gait import LEFT, RIGHT, SIDE_SIGN, interval_index, interval_start, stance_side
+from .gait import LEFT, RIGHT, interval_index, interval_start, stance_side
 from .lead import LeadPath
 from .model import Dimensions, ModelSpec
 
@@ -155,26 +155,37 @@ def _sin_cos(grid: np.ndarray, offsets: np.ndarray) -> tuple[np.ndarray, np.ndar
     return sg * co - cg * so, cg * co + sg * so
 
 
-def _wishes(own: np.ndarray, P: np.ndarray, dP: np.ndarray, p: dict) -> np.ndarray:
-    """(M, G, N, 2) the body velocity each segment's stance foot asks for, per radian of
-    phase: the one that keeps the foot still (eq. 3.6 differentiated), for own phases ``own``
-    (M, G, N), their sines ``P`` and cosines ``dP``; ``p`` holds each model's parameters as
-    (M, 1, 1) columns.
+def _running_sum(values: np.ndarray, out: np.ndarray) -> None:
+    """``out[..., i + 1, :] = sum of values[..., :i + 1, :]`` and ``out[..., 0, :] = 0``: a
+    cumulative sum over the segments (axis -2), row by row (far faster than ``np.cumsum`` over
+    a short axis, and the same sums in the same order)."""
+    out[..., 0, :] = 0.0
+    total = out[..., 0, :]
+    for i in range(values.shape[-2]):
+        total = np.add(total, values[..., i, :], out=out[..., i + 1, :])
+
+
+def _wishes(own: np.ndarray, P: np.ndarray, dP: np.ndarray, p: dict
+            ) -> tuple[np.ndarray, np.ndarray]:
+    """x and y (M, N, G) each of the body velocity each segment's stance foot asks for, per
+    radian of phase: the one that keeps the foot still (eq. 3.6 differentiated), for own phases
+    ``own`` (M, N, G: segments before grid points), their sines ``P`` and cosines ``dP``;
+    ``p`` holds each model's parameters as (M, 1, 1) columns.
 
     The foot is at ``centre + sign R(phi) (hip + l d(alpha P))`` (sign -1 for the left foot),
     the centre at ``head + chain(phi)``; both move with the phase."""
     phi, d_phi = p["phi1"] * P, p["phi1"] * dP
     # the chain: d/dtheta of -spacing * sum (-sin psi, cos psi), psi the mean of two headings
-    psi = 0.5 * (phi[..., 1:] + phi[..., :-1])
-    d_psi = 0.5 * (d_phi[..., 1:] + d_phi[..., :-1])
-    cx = np.zeros(phi.shape)
-    cy = np.zeros(phi.shape)
-    cx[..., 1:] = p["spacing"] * np.cumsum(np.cos(psi) * d_psi, axis=-1)
-    cy[..., 1:] = p["spacing"] * np.cumsum(np.sin(psi) * d_psi, axis=-1)
+    psi = 0.5 * (phi[..., 1:, :] + phi[..., :-1, :])
+    d_psi = 0.5 * (d_phi[..., 1:, :] + d_phi[..., :-1, :])
+    cx = np.empty(phi.shape)
+    cy = np.empty(phi.shape)
+    _running_sum(np.cos(psi) * d_psi, cx)
+    _running_sum(np.sin(psi) * d_psi, cy)
     # the right foot's offset in the segment frame (x right, y forward) and its derivative
     a = p["alpha"] * P
     rest = 1.0 - np.abs(a)
-    inv = 1.0 / np.hypot(rest, a)
+    inv = 1.0 / np.sqrt(rest * rest + a * a)
     lx = p["hip"] + p["reach"] * rest * inv
     ly = p["reach"] * a * inv
     k = p["reach"] * p["alpha"] * inv * inv * inv * dP
@@ -183,8 +194,10 @@ def _wishes(own: np.ndarray, P: np.ndarray, dP: np.ndarray, p: dict) -> np.ndarr
     # d/dtheta of R(phi) l: R(phi) dl + R(phi + pi/2) l dphi
     ox = c * mx - s * my - (s * lx + c * ly) * d_phi
     oy = s * mx + c * my + (c * lx - s * ly) * d_phi
-    sign = SIDE_SIGN[stance_side(interval_index(own))]
-    return np.stack([-(cx + sign * ox), -(cy + sign * oy)], axis=-1)
+    # the stance foot's side: +1 right (odd stance intervals), -1 left (even ones)
+    k = np.floor((own + 0.5 * np.pi) / np.pi)
+    sign = 4.0 * (0.5 * k - np.floor(0.5 * k)) - 1.0
+    return -(p["spacing"] * cx + sign * ox), -(p["spacing"] * cy + sign * oy)
 
 
 def dry_median(points: np.ndarray, smoothing, tolerance: float = 1e-6,
@@ -193,78 +206,114 @@ def dry_median(points: np.ndarray, smoothing, tolerance: float = 1e-6,
     """(G, 2) the point minimising sum_i sqrt(|y - p_i|^2 + smoothing^2) for each of G sets of
     ``points`` (G, n, 2); ``smoothing`` is one number or one per set (G,). The sum is smooth
     and strictly convex, so its minimum is unique: Newton's method from the coordinate-wise
-    median, a step halved (up to three times) where it does not lower the sum, and where even
-    that fails a Weiszfeld step; each set until a Newton step is below ``tolerance`` (Newton
-    converges quadratically, so the point is then within about ``tolerance**2`` of the
-    minimum; at most ``iterations`` steps). ``start`` (G, 2): where to begin instead."""
-    px, py = points[..., 0], points[..., 1]
-    smooth2 = np.broadcast_to(np.asarray(smoothing, dtype=np.float64) ** 2, px.shape[:1])
+    median (or from ``start``, (G, 2)), a step halved (up to three times) where it does not
+    lower the sum, and where even that fails a Weiszfeld step; each set until a Newton step is
+    below ``tolerance`` (Newton converges quadratically, so the point is then within about
+    ``tolerance**2`` of the minimum), at most ``iterations`` evaluations."""
+    px = np.ascontiguousarray(np.asarray(points, dtype=np.float64)[..., 0].T)
+    py = np.ascontiguousarray(np.asarray(points, dtype=np.float64)[..., 1].T)
+    x, y = (np.median(px, axis=0), np.median(py, axis=0)) if start is None else \
+        (start[:, 0].astype(np.float64), start[:, 1].astype(np.float64))
+    smooth2 = np.broadcast_to(np.asarray(smoothing, dtype=np.float64) ** 2, x.shape)
+    return np.stack(_median_xy(px, py, smooth2, x, y, tolerance, iterations), axis=-1)
 
-    def total(x, y, qx, qy, e2):
-        return np.sqrt((x[:, None] - qx) ** 2 + (y[:, None] - qy) ** 2 + e2[:, None]).sum(-1)
 
-    if start is None:
-        x, y = np.median(px, axis=-1), np.median(py, axis=-1)
-    else:
-        x, y = start[:, 0].copy(), start[:, 1].copy()
-    f = total(x, y, px, py, smooth2)
-    active = np.arange(len(x))
+def _median_xy(px: np.ndarray, py: np.ndarray, smooth2: np.ndarray, x: np.ndarray,
+               y: np.ndarray, tolerance: float, iterations: int
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`dry_median` on the points' coordinates ``px``, ``py`` (n, G: the points of a
+    set down a column) from ``x``, ``y`` (G,), ``smooth2`` the squared smoothing (G,); returns
+    the minimum's x and y (G,).
+
+    Each evaluation gives the sum, its gradient and its Hessian at once, at a trial point: a
+    trial that lowers the sum is taken and the next Newton step planned from it; one that does
+    not is retried at half the step (three times), then from a Weiszfeld step, and a set whose
+    Weiszfeld step fails too stays where it is. Finished sets drop out of the arrays now and
+    then (compacting costs a copy, so not after every evaluation)."""
+    x, y = x.copy(), y.copy()
+    rows = np.arange(len(x))                   # the working sets' indices into x, y
+    qx, qy, e2 = px, py, np.array(smooth2, dtype=np.float64)
+    tx, ty = x.copy(), y.copy()                # trial points
+    bx, by = x.copy(), y.copy()                # the best point so far and its sum
+    bf = np.full(len(x), np.inf)
+    sx, sy = np.zeros(len(x)), np.zeros(len(x))
+    scale = np.ones(len(x))                    # of the step tried; 0 for a Weiszfeld trial
+    live = np.ones(len(x), bool)
     for _ in range(iterations):
-        ax, ay, af, qx, qy = x[active], y[active], f[active], px[active], py[active]
-        e2 = smooth2[active]
-        dx, dy = ax[:, None] - qx, ay[:, None] - qy
-        inv = 1.0 / np.sqrt(dx * dx + dy * dy + e2[:, None])
-        gx, gy = (dx * inv).sum(axis=-1), (dy * inv).sum(axis=-1)
-        inv3 = inv * inv * inv
-        hxx = (inv - dx * dx * inv3).sum(axis=-1)
-        hyy = (inv - dy * dy * inv3).sum(axis=-1)
-        hxy = -(dx * dy * inv3).sum(axis=-1)
-        det = hxx * hyy - hxy * hxy
-        sx, sy = (hyy * gx - hxy * gy) / det, (hxx * gy - hxy * gx) / det
-        cx, cy = ax - sx, ay - sy
-        small = np.hypot(sx, sy) <= tolerance      # converged: take the last step as it is
-        fc = total(cx, cy, qx, qy, e2)
-        fc[small] = np.minimum(fc[small], af[small])
-        worse = np.flatnonzero((fc >= af) & ~small)
-        scale = 0.5
-        for _ in range(3):                  # shorter steps only where the full one failed
-            if not len(worse):
-                break
-            tx, ty = ax[worse] - scale * sx[worse], ay[worse] - scale * sy[worse]
-            ft = total(tx, ty, qx[worse], qy[worse], e2[worse])
-            ok = ft < af[worse]
-            cx[worse[ok]], cy[worse[ok]], fc[worse[ok]] = tx[ok], ty[ok], ft[ok]
-            worse = worse[~ok]
-            scale *= 0.5
-        if len(worse):                      # Newton failed: a Weiszfeld step (it always
-            w = inv[worse]                  # lowers the sum, if slowly) from the same weights
-            tx = (w * qx[worse]).sum(axis=-1) / w.sum(axis=-1)
-            ty = (w * qy[worse]).sum(axis=-1) / w.sum(axis=-1)
-            ft = total(tx, ty, qx[worse], qy[worse], e2[worse])
-            ok = ft < af[worse]
-            cx[worse[ok]], cy[worse[ok]], fc[worse[ok]] = tx[ok], ty[ok], ft[ok]
-        moved = (fc < af) | small           # where no step lowered the sum, it stays
-        x[active] = np.where(moved, cx, ax)
-        y[active] = np.where(moved, cy, ay)
-        f[active] = np.where(moved, fc, af)
-        active = active[moved & ~small]
-        if not len(active):
-            break
-    return np.stack([x, y], axis=-1)
+        dx, dy = tx - qx, ty - qy
+        r = np.sqrt(dx * dx + dy * dy + e2)
+        f = r.sum(axis=0)
+        better = (f < bf) & live
+        if better.any():
+            inv = 1.0 / r
+            ux, uy = dx * inv, dy * inv
+            gx, gy = ux.sum(axis=0), uy.sum(axis=0)
+            total_inv = inv.sum(axis=0)
+            # the Hessian: sum of (I - u u^T) / r, u the unit vector from each point
+            uxi = ux * inv
+            hxx = total_inv - np.einsum("ij,ij->j", uxi, ux)
+            hxy = -np.einsum("ij,ij->j", uxi, uy)
+            hyy = total_inv - np.einsum("ij,ij->j", uy * inv, uy)
+            det = hxx * hyy - hxy * hxy
+            nx, ny = (hyy * gx - hxy * gy) / det, (hxx * gy - hxy * gx) / det
+            bx, by, bf = np.where(better, tx, bx), np.where(better, ty, by), np.where(better, f, bf)
+            sx, sy = np.where(better, nx, sx), np.where(better, ny, sy)
+            scale = np.where(better, 1.0, scale)
+            small = better & (np.hypot(nx, ny) <= tolerance)
+            # converged: take the last step as it is
+            x[rows[small]], y[rows[small]] = bx[small] - nx[small], by[small] - ny[small]
+            live &= ~small
+        worse = live & ~better
+        failed = worse & (scale == 0.0)        # even the Weiszfeld step: stay at the best
+        x[rows[failed]], y[rows[failed]] = bx[failed], by[failed]
+        live &= ~failed
+        worse &= ~failed
+        scale = np.where(worse, 0.5 * scale, scale)
+        weiszfeld = np.flatnonzero(worse & (scale < 0.1))
+        scale[weiszfeld] = 0.0
+        tx = np.where(live, bx - scale * sx, tx)
+        ty = np.where(live, by - scale * sy, ty)
+        if len(weiszfeld):                     # Newton failed: a Weiszfeld step from the best
+            wqx, wqy = qx[:, weiszfeld], qy[:, weiszfeld]
+            w = 1.0 / np.sqrt((bx[weiszfeld] - wqx) ** 2 + (by[weiszfeld] - wqy) ** 2
+                              + e2[weiszfeld])
+            tx[weiszfeld] = (w * wqx).sum(axis=0) / w.sum(axis=0)
+            ty[weiszfeld] = (w * wqy).sum(axis=0) / w.sum(axis=0)
+        n_live = int(np.count_nonzero(live))
+        if not n_live:
+            return x, y
+        if n_live < 0.75 * len(live):          # compact the working arrays
+            keep = np.flatnonzero(live)
+            rows, qx, qy, e2 = rows[keep], qx[:, keep], qy[:, keep], e2[keep]
+            tx, ty, bx, by, bf = tx[keep], ty[keep], bx[keep], by[keep], bf[keep]
+            sx, sy, scale, live = sx[keep], sy[keep], scale[keep], live[keep]
+    x[rows[live]], y[rows[live]] = bx[live], by[live]     # out of evaluations: the best so far
+    return x, y
 
 
-def dry_median_path(points: np.ndarray, smoothing: np.ndarray, levels: int = 2) -> np.ndarray:
-    """(S, G, 2) :func:`dry_median` along S sequences of G point sets each (S, G, n, 2) that
-    change smoothly from one set to the next, ``smoothing`` (S,): every ``2**levels``-th set
-    from the coordinate-wise median, then the sets between, each level from the mean of its
-    two solved neighbours, which needs a Newton step or two. The answer is the same (to the
-    tolerance); it is only cheaper."""
-    S, G, n, _ = points.shape
+def dry_median_path(wx: np.ndarray, wy: np.ndarray, smoothing: np.ndarray, levels: int = 2
+                    ) -> np.ndarray:
+    """(S, G, 2) :func:`dry_median` along S sequences of G point sets each, the points' x and
+    y ``wx``, ``wy`` (S, n, G), sets that change smoothly from one to the next, ``smoothing``
+    (S,): every ``2**levels``-th set from the coordinate-wise median, then the sets between,
+    each level from the mean of its two solved neighbours, which needs a Newton step or two.
+    The answer is the same (to the tolerance); it is only cheaper."""
+    S, n, G = wx.shape
     out = np.empty((S, G, 2))
     stride = 2 ** levels
     first = np.unique(np.concatenate([np.arange(0, G, stride), [G - 1]]))
-    rows = np.repeat(smoothing, len(first))
-    out[:, first] = dry_median(points[:, first].reshape(-1, n, 2), rows).reshape(S, -1, 2)
+
+    def solve(columns, start_x, start_y):
+        qx = wx[:, :, columns].transpose(1, 0, 2).reshape(n, -1)
+        qy = wy[:, :, columns].transpose(1, 0, 2).reshape(n, -1)
+        if start_x is None:
+            start_x, start_y = np.median(qx, axis=0), np.median(qy, axis=0)
+        e2 = np.repeat(np.asarray(smoothing, dtype=np.float64) ** 2, len(columns))
+        x, y = _median_xy(qx, qy, e2, start_x.reshape(-1), start_y.reshape(-1), 1e-6,
+                          MEDIAN_ITERATIONS)
+        out[:, columns, 0], out[:, columns, 1] = x.reshape(S, -1), y.reshape(S, -1)
+
+    solve(first, None, None)
     while stride > 1:
         half = stride // 2
         mid = np.arange(half, G - 1, stride)
@@ -272,9 +321,7 @@ def dry_median_path(points: np.ndarray, smoothing: np.ndarray, levels: int = 2) 
         if len(mid):
             right = np.minimum(mid + half, G - 1)
             guess = 0.5 * (out[:, mid - half] + out[:, right])
-            out[:, mid] = dry_median(points[:, mid].reshape(-1, n, 2),
-                                     np.repeat(smoothing, len(mid)),
-                                     start=guess.reshape(-1, 2)).reshape(S, -1, 2)
+            solve(mid, guess[..., 0], guess[..., 1])
         stride = half
     return out
 
@@ -338,49 +385,72 @@ def simulate_models(specs: list[ModelSpec], times: np.ndarray) -> list[FKModel]:
 
     # the body's velocity, from the stance feet, on a fine grid of the head's phase
     grid, at, zero = _grid(np.asarray(times, dtype=np.float64), speed)
-    own = grid[None, :, None] - offsets                              # (M, G, N)
-    wish = _wishes(own, *_sin_cos(grid, offsets), p)                 # (M, G, N, 2)
-    velocity = np.empty(wish.shape[:2] + (2,))
+    # (M, N, G), one model at a time: one model's temporaries stay in the processor's cache
+    along = offsets.transpose(0, 2, 1)                               # (M, N, 1)
+    sg, cg = np.sin(grid), np.cos(grid)                             # as in _sin_cos
+    so, co = np.sin(along), np.cos(along)
+    wx, wy = np.empty((M, n, len(grid))), np.empty((M, n, len(grid)))
+    for m in range(M):
+        one = {key: value[m:m + 1] for key, value in p.items()}
+        wx[m], wy[m] = _wishes(grid - along[m:m + 1], sg * co[m] - cg * so[m],
+                               cg * co[m] + sg * so[m], one)
+    velocity = np.empty((M, len(grid), 2))
     viscous = np.array([s.gait.friction == "viscous" for s in specs])
     if viscous.any():
-        velocity[viscous] = wish[viscous].mean(axis=2)
+        velocity[viscous] = np.stack([wx[viscous].mean(axis=1), wy[viscous].mean(axis=1)], -1)
     if (~viscous).any():
-        velocity[~viscous] = dry_median_path(wish[~viscous],
+        velocity[~viscous] = dry_median_path(wx[~viscous], wy[~viscous],
                                              DRY_SMOOTHING * p["reach"][~viscous, 0, 0])
     steps = 0.5 * (velocity[:, 1:] + velocity[:, :-1]) * np.diff(grid)[None, :, None]
     head = np.concatenate([np.zeros((M, 1, 2)), np.cumsum(steps, axis=1)], axis=1)
     head += p["lane"] - head[:, zero:zero + 1]
 
-    # the samples: chain, legs (forward kinematics of the prescribed angles), feet
+    # the samples: chain, legs (forward kinematics of the prescribed angles), feet; the left
+    # leg is the right one mirrored (eq. 3.4): its phase value is -P, so its yaw is the right
+    # one's negative and its direction the right one's opposite
     theta = grid[at][None, :, None] - offsets                        # (M, F, N)
     P, _ = _sin_cos(grid[at], offsets)
     phi = p["phi1"] * P
     rx, ry = _chain(phi, p["spacing"])
-    centre = np.stack([head[:, at, 0, None] + rx, head[:, at, 1, None] + ry], axis=-1)
-    k = interval_index(theta)
-    stance_r = stance_side(k) == RIGHT
-    stance = np.stack([~stance_r, stance_r], axis=-1)                # (M, F, N, 2) left, right
-    progress = np.clip((theta - interval_start(k)) / np.pi, 0.0, 1.0)
-    a = p["alpha"][..., None] * np.stack([-P, P], axis=-1)           # each leg's own alpha P
-    yaw = np.arctan2(a, 1.0 - np.abs(a))
-    lift = np.where(stance, 0.0, np.sin(np.pi * progress)[..., None] ** 2)
-    pitch = p["stance"] + lift[..., None] * (p["lift"] - p["stance"])
-    angles = np.concatenate([yaw[..., None], pitch], axis=-1)        # (M, F, N, 2, 3)
-
+    shape = theta.shape
+    body = np.empty(shape + (3,))
+    body[..., 0] = head[:, at, 0, None] + rx
+    body[..., 1] = head[:, at, 1, None] + ry
+    body[..., 2] = p["height"]
     c, s = np.cos(phi), np.sin(phi)
-    forward = np.stack([-s, c], axis=-1)
-    out = SIDE_SIGN[:, None] * np.stack([c, s], axis=-1)[..., None, :]   # (M, F, N, 2, 2)
-    direction = np.cos(yaw)[..., None] * out + np.sin(yaw)[..., None] * forward[..., None, :]
-    l1, l2 = pitch[..., 0], pitch[..., 1]
-    col = {key: p[key][..., None] for key in ("coxa", "femur", "tibia", "height", "hip")}
-    horizontal = col["coxa"] + col["femur"] * np.cos(l1) + col["tibia"] * np.cos(l1 + l2)
-    height = col["height"] + col["femur"] * np.sin(l1) + col["tibia"] * np.sin(l1 + l2)
-    feet_xy = centre[..., None, :] + col["hip"][..., None] * out + horizontal[..., None] * direction
-    feet = np.concatenate([feet_xy, height[..., None]], axis=-1)
-    body = np.concatenate([centre, np.broadcast_to(p["height"][..., None], centre.shape[:-1] +
-                                                   (1,))], axis=-1)
-    fwd3 = np.concatenate([forward, np.zeros(forward.shape[:-1] + (1,))], axis=-1)
-    return [FKModel(body=body[m], forward=fwd3[m], phase=theta[m], stance=stance[m],
+    forward = np.zeros(shape + (3,))
+    forward[..., 0], forward[..., 1] = -s, c
+    k = interval_index(theta)
+    right = stance_side(k) == RIGHT                                  # the right foot is down
+    stance = np.empty(shape + (2,), bool)
+    stance[..., LEFT], stance[..., RIGHT] = ~right, right
+    progress = np.clip((theta - interval_start(k)) / np.pi, 0.0, 1.0)
+    a = p["alpha"] * P                                               # the right leg's alpha P
+    yaw = np.arctan2(a, 1.0 - np.abs(a))
+    lift = np.sin(np.pi * progress) ** 2                             # of the swinging leg
+    (s1, s2), (u1, u2) = ([p[name][..., 0, j] for j in (0, 1)] for name in ("stance", "lift"))
+    q1, q2 = s1 + lift * (u1 - s1), s2 + lift * (u2 - s2)            # its pitch angles
+    angles = np.empty(shape + (2, 3))
+    angles[..., LEFT, 0], angles[..., RIGHT, 0] = -yaw, yaw
+    angles[..., LEFT, 1], angles[..., RIGHT, 1] = np.where(right, q1, s1), np.where(right, s1, q1)
+    angles[..., LEFT, 2], angles[..., RIGHT, 2] = np.where(right, q2, s2), np.where(right, s2, q2)
+
+    def reach(l1, l2):
+        """horizontal reach from the hip and height of the foot for pitch angles l1, l2"""
+        return (p["coxa"] + p["femur"] * np.cos(l1) + p["tibia"] * np.cos(l1 + l2),
+                p["height"] + p["femur"] * np.sin(l1) + p["tibia"] * np.sin(l1 + l2))
+    (h_stance, z_stance), (h_swing, z_swing) = reach(s1, s2), reach(q1, q2)
+    cy, sy = np.cos(yaw), np.sin(yaw)
+    direction = (cy * c - sy * s, cy * s + sy * c)                   # the right leg's L0
+    hip = (p["hip"] * c, p["hip"] * s)
+    feet = np.empty(shape + (2, 3))
+    for side, sign, down in ((LEFT, -1.0, ~right), (RIGHT, 1.0, right)):
+        horizontal = np.where(down, h_stance, h_swing)
+        for axis in (0, 1):
+            feet[..., side, axis] = (body[..., axis] + sign * hip[axis]
+                                     + horizontal * (sign * direction[axis]))
+        feet[..., side, 2] = np.where(down, z_stance, z_swing)
+    return [FKModel(body=body[m], forward=forward[m], phase=theta[m], stance=stance[m],
                     feet=feet[m], angles=angles[m], lag=float(p["lag"][m, 0, 0]))
             for m in range(M)]
 
@@ -393,15 +463,25 @@ def simulate_model(spec: ModelSpec, times: np.ndarray) -> FKModel:
 def footholds(model: FKModel) -> tuple[np.ndarray, np.ndarray]:
     """Each contact (a foot's stance from touch-down to lift-off) as a foothold: (F, N, 2)
     int64 ids (-1 in swing) and (K, 3) positions, where each contact's foot is at its first
-    sample in stance."""
-    stance = model.stance
+    sample in stance. Contacts are numbered by segment, then side, then stance interval.
+
+    A segment's phase only grows (cycle speeds are positive and sample times increase), so a
+    contact is one run of samples in one stance interval, which also says the side."""
     k = interval_index(model.phase)                                  # (F, N)
-    seg = np.broadcast_to(np.arange(stance.shape[1])[None, :, None], stance.shape)
-    side = np.broadcast_to(np.array([LEFT, RIGHT])[None, None, :], stance.shape)
-    interval = np.broadcast_to(k[..., None], stance.shape)
-    span = int(k.max() - k.min()) + 1
-    key = ((seg * 2 + side) * span + (interval - k.min()))[stance]
-    uniq, first, inverse = np.unique(key, return_index=True, return_inverse=True)
-    ids = np.full(stance.shape, -1, dtype=np.int64)
-    ids[stance] = inverse.reshape(-1)
-    return ids, model.feet[stance][first]
+    F, N = k.shape
+    low = int(k.min())
+    span = int(k.max()) - low + 1
+    side = k & 1                                                     # odd intervals: RIGHT
+    key = (np.arange(N) * 2 + side) * span + (k - low)
+    present = np.zeros(2 * N * span, bool)
+    present[key] = True
+    contact = (np.cumsum(present) - 1)[key]                          # (F, N) its number
+    ids = np.empty((F, N, 2), dtype=np.int64)
+    ids[..., LEFT] = np.where(side == LEFT, contact, -1)
+    ids[..., RIGHT] = np.where(side == RIGHT, contact, -1)
+    start = np.ones((F, N), bool)                                    # a contact's first sample
+    start[1:] = k[1:] != k[:-1]
+    frame, segment = np.nonzero(start)
+    positions = np.empty((int(present.sum()), 3))
+    positions[contact[start]] = model.feet[frame, segment, side[start]]
+    return ids, positions

@@ -140,7 +140,7 @@ def _ik_arrays(models: Sequence[ModelSpec], times: np.ndarray) -> dict[str, np.n
 
 def _merge(models: Sequence[ModelSpec], times: np.ndarray) -> dict[str, np.ndarray]:
     """The trajectory's arrays of a job that has FK legs (all or some models): IK models as one
-    batch, FK models one by one, each into its own rows."""
+    batch, FK models in batches of one segment count and cycle speed, each into its own rows."""
     M, F = len(models), len(times)
     n = max(spec.dims.segments for spec in models)
     out = {"body_position": np.full((M, F, n, 3), np.nan),
@@ -160,11 +160,14 @@ def _merge(models: Sequence[ModelSpec], times: np.ndarray) -> dict[str, np.ndarr
                 out[key][ik, :, :width] = value
         for row, i in enumerate(ik):
             holds[i] = part["footholds"][row]
-    # FK models one at a time: together they would compute the same, only slower (their
-    # arrays no longer stay in the processor's cache)
+    # FK models in batches of one segment count and cycle speed (one grid, one chain)
+    batches: dict = {}
     for i, spec in enumerate(models):
         if spec.gait.legs == "fk":
-            _put_fk(out, holds, i, spec.dims.segments, fk.simulate_model(spec, times))
+            batches.setdefault((spec.dims.segments, spec.gait.cycle_speed), []).append(i)
+    for (segments, _), members in batches.items():
+        for i, motion in zip(members, fk.simulate_models([models[i] for i in members], times)):
+            _put_fk(out, holds, i, segments, motion)
     k = max(len(h) for h in holds)
     out["footholds"] = np.full((M, k, 3), np.nan)
     for i, h in enumerate(holds):

@@ -19,7 +19,7 @@ import pytest
 from mukade.errors import MukadeError
 from mukade.jobs.format.loader import load_job, resolve_job_path
 from mukade.jobs.runner.run import simulate_job
-from mukade.sim.fk import dry_median, swing_problem
+from mukade.sim.fk import dry_median, dry_median_path, swing_problem
 from mukade.sim.metrics import run_metrics
 from mukade.sim.model import Dimensions, GaitSettings, ModelSpec
 from mukade.sim.simulate import sample_times, simulate
@@ -198,6 +198,43 @@ def test_the_dry_median_minimises_the_sum_of_distances():
     best = total(got)
     for dx, dy in ((1e-4, 0), (-1e-4, 0), (0, 1e-4), (0, -1e-4)):
         assert (total(got + [dx, dy]) >= best - 1e-12).all()
+
+
+def test_the_median_along_a_path_is_the_median_of_each_set():
+    rng = np.random.default_rng(3)
+    theta = np.linspace(0.0, 6.0, 157)
+    base = rng.normal(size=(2, 21, 1, 2))                  # two sequences of slowly moving sets
+    points = base + np.stack([np.sin(theta), np.cos(2 * theta)], -1)[None, None] * 0.3
+    smoothing = np.array([0.01, 0.05])
+    path = dry_median_path(points[..., 0], points[..., 1], smoothing)        # (2, 157, 2)
+    for s in range(2):
+        direct = dry_median(np.moveaxis(points[s], 0, 1), smoothing[s])
+        assert np.abs(path[s] - direct).max() < 1e-9
+
+
+def test_fk_contacts_are_numbered_by_segment_side_and_interval():
+    """Every run of stance samples of one foot is one contact; contacts are numbered in the
+    order of (segment, side, first sample), and a contact's foothold is its foot at that first
+    sample. Checked by walking the samples, for head-to-tail and tail-to-head leg waves."""
+    for waves in (None, -1.5):
+        traj = fk_run(fps=23, duration=3.0, leg_waves=waves)
+        for m in range(traj.models):
+            stance, ids = traj.foot_stance[m], traj.foothold_id[m]
+            assert (ids[~stance] == -1).all() and (ids[stance] >= 0).all()
+            runs = []
+            F, N, _ = stance.shape
+            for i in range(N):
+                for side in (0, 1):
+                    for f in range(F):
+                        if stance[f, i, side] and (f == 0 or not stance[f - 1, i, side]):
+                            runs.append((i, side, f))
+            assert len(runs) == len(np.unique(ids[stance]))
+            for number, (i, side, f) in enumerate(sorted(runs)):
+                end = f
+                while end < F and stance[end, i, side]:
+                    end += 1
+                assert (ids[f:end, i, side] == number).all()
+                assert np.array_equal(traj.footholds[m, number], traj.foot_position[m, f, i, side])
 
 
 def test_an_ik_lane_beside_fk_lanes_is_unchanged():
