@@ -25,6 +25,9 @@ except ImportError as _exc:       # kept, and raised when an image is actually n
     oiio = _Missing()
 
 
+#: libpng's PNG_FILTER_NONE, as OpenImageIO's "png:filter" takes it (a mask of row filters)
+PNG_FILTER_NONE = 8
+
 #: the temporary files being written right now (removed if the process is told to stop)
 writing: list[Path] = []
 
@@ -104,7 +107,11 @@ def write_image(path: Path, pixels: np.ndarray, fileformat: str | None = None,
         spec.attribute("compression", "zip")
         spec.attribute("DateTime", "")        # no date: the same pixels, the same bytes
     elif fmt == "png":
-        spec.attribute("png:compressionLevel", 3)     # ~20 % faster, ~10 % larger
+        # no row filter: rendered frames have large flat areas, where zlib alone packs
+        # better than libpng's adaptive filters (a preview frame: 4.5 ms and 60 kB against
+        # 17 ms and 71 kB), and zlib level 3 is fast with little lost against 6
+        spec.attribute("png:compressionLevel", 3)
+        spec.attribute("png:filter", PNG_FILTER_NONE)
     for name, value in (attributes or {}).items():
         _attribute(spec, name, value)
     expected = pixels.astype(np.float16) if exr else pixels.astype(np.uint8)
