@@ -44,6 +44,16 @@ def _stack_faces(template_faces: np.ndarray, copies: int, vertex_count: int,
     return (template_faces[None] + offsets[:, None, None]).reshape(-1, 3)
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.cross`` of (..., 3) vectors, the same products in the same order, without its
+    axis handling (a third of the time on a frame's small arrays)."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
+
+
 def _right_of(forward: np.ndarray) -> np.ndarray:
     """(n, 3) the segments' right axes (x of the segment frame) from their forward axes."""
     return np.stack([forward[:, 1], -forward[:, 0], np.zeros(len(forward))], axis=-1)
@@ -102,12 +112,13 @@ class _ModelPoser:
         length = np.linalg.norm(axis, axis=-1, keepdims=True)
         # every bone of a leg lies in the vertical plane of its L0 direction: the plane's
         # horizontal normal is a side axis shared by the three bones
-        side = np.cross(UP, pts[:, :, 3] - pts[:, :, 0])
-        side[..., 2] = 0.0
+        reach = pts[:, :, 3] - pts[:, :, 0]
+        side = np.zeros(reach.shape)                                       # UP x reach
+        side[..., 0], side[..., 1] = 0.0 - reach[..., 1], reach[..., 0]
         side /= np.maximum(np.linalg.norm(side, axis=-1, keepdims=True), 1e-12)
         side = np.broadcast_to(side[:, :, None, :], axis.shape)
         x = axis / np.maximum(length, 1e-12)
-        z = np.cross(x, side)
+        z = _cross(x, side)
         radius = self.bone_radius[None, None, :, None]
         # each bone's frame, rows scaled: template x runs along the bone, y and z are radii
         frames = np.stack([length * x, radius * side, radius * z], axis=-2)   # (n, 2, 3, 3, 3)
