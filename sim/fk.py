@@ -48,9 +48,11 @@ from .model import Dimensions, ModelSpec
 DRY_SMOOTHING = 0.01
 #: longest step of the velocity's integration, radians of the head's phase
 MAX_STEP = math.pi / 32
-#: most Newton iterations of the dry-friction median (it stops where its step is below 1e-10;
-#: four or five are the rule)
+#: most Newton steps of the dry-friction median (a set stops once a step is below its
+#: tolerance, 1e-6; three or four are the rule)
 MEDIAN_ITERATIONS = 30
+#: evaluations a Newton step may take: the full step, three halvings, a Weiszfeld step
+TRIALS_PER_STEP = 5
 TWO_PI = 2.0 * math.pi
 
 
@@ -209,7 +211,7 @@ def dry_median(points: np.ndarray, smoothing, tolerance: float = 1e-6,
     median (or from ``start``, (G, 2)), a step halved (up to three times) where it does not
     lower the sum, and where even that fails a Weiszfeld step; each set until a Newton step is
     below ``tolerance`` (Newton converges quadratically, so the point is then within about
-    ``tolerance**2`` of the minimum), at most ``iterations`` evaluations."""
+    ``tolerance**2`` of the minimum), at most ``iterations`` Newton steps."""
     px = np.ascontiguousarray(np.asarray(points, dtype=np.float64)[..., 0].T)
     py = np.ascontiguousarray(np.asarray(points, dtype=np.float64)[..., 1].T)
     x, y = (np.median(px, axis=0), np.median(py, axis=0)) if start is None else \
@@ -239,7 +241,7 @@ def _median_xy(px: np.ndarray, py: np.ndarray, smooth2: np.ndarray, x: np.ndarra
     sx, sy = np.zeros(len(x)), np.zeros(len(x))
     scale = np.ones(len(x))                    # of the step tried; 0 for a Weiszfeld trial
     live = np.ones(len(x), bool)
-    for _ in range(iterations):
+    for _ in range(iterations * TRIALS_PER_STEP):
         dx, dy = tx - qx, ty - qy
         r = np.sqrt(dx * dx + dy * dy + e2)
         f = r.sum(axis=0)

@@ -200,6 +200,26 @@ def test_the_dry_median_minimises_the_sum_of_distances():
         assert (total(got + [dx, dy]) >= best - 1e-12).all()
 
 
+def test_a_hard_median_is_found_within_its_newton_steps():
+    """Five wishes of a 5-segment model, two pairs nearly on top of each other: from a start
+    beside one pair, Newton's full steps fail and need halving or a Weiszfeld step. Those
+    retries are part of one step, so six steps still reach the minimum."""
+    points = np.array([[[-1.5439283837304392, -0.6606539346753383],
+                        [-0.5290013799376366, -0.36025152046392117],
+                        [0.04526967045466743, 0.12268650194864639],
+                        [0.03875397175933645, 0.1157633005367901],
+                        [-0.5401857232644816, -0.3670660617767917]]])
+    eps = 0.01
+
+    def total(y):
+        return np.sqrt(((points[0] - y) ** 2).sum(-1) + eps * eps).sum()
+    for start in ([0.04, 0.12], [-0.49, -0.30], [0.0, 0.0]):
+        got = dry_median(points, eps, iterations=6, start=np.array([start]))[0]
+        best = total(got)
+        for dx, dy in ((1e-5, 0), (-1e-5, 0), (0, 1e-5), (0, -1e-5)):
+            assert total(got + [dx, dy]) >= best - 1e-12, start
+
+
 def test_the_median_along_a_path_is_the_median_of_each_set():
     rng = np.random.default_rng(3)
     theta = np.linspace(0.0, 6.0, 157)
