@@ -211,7 +211,8 @@ def dry_median(points: np.ndarray, smoothing, tolerance: float = 1e-6,
     median (or from ``start``, (G, 2)), a step halved (up to three times) where it does not
     lower the sum, and where even that fails a Weiszfeld step; each set until a Newton step is
     below ``tolerance`` (Newton converges quadratically, so the point is then within about
-    ``tolerance**2`` of the minimum), at most ``iterations`` Newton steps."""
+    ``tolerance**2`` of the minimum); a set gets ``iterations`` Newton steps' worth of trials
+    (``TRIALS_PER_STEP`` each)."""
     px = np.ascontiguousarray(np.asarray(points, dtype=np.float64)[..., 0].T)
     py = np.ascontiguousarray(np.asarray(points, dtype=np.float64)[..., 1].T)
     x, y = (np.median(px, axis=0), np.median(py, axis=0)) if start is None else \
