@@ -96,10 +96,18 @@ def pitch_angles(progress: np.ndarray, swing: np.ndarray, pose: Posture) -> np.n
     return stance + lift[..., None] * (up - stance)
 
 
+def reach_and_height(l1, l2, coxa, femur, tibia, height) -> tuple[np.ndarray, np.ndarray]:
+    """The foot's horizontal distance from the hip and its height above the ground, for pitch
+    angles ``l1``, ``l2`` and the bones' lengths and hip height (numbers or arrays that
+    broadcast)."""
+    return (coxa + femur * np.cos(l1) + tibia * np.cos(l1 + l2),
+            height + femur * np.sin(l1) + tibia * np.sin(l1 + l2))
+
+
 def foot_height(angles: np.ndarray, dims: Dimensions) -> np.ndarray:
     """Height of the foot above the ground for pitch ``angles`` (..., 2)."""
-    l1, l2 = angles[..., 0], angles[..., 1]
-    return dims.body_height + dims.femur_length * np.sin(l1) + dims.tibia_length * np.sin(l1 + l2)
+    return reach_and_height(angles[..., 0], angles[..., 1], dims.coxa_length, dims.femur_length,
+                            dims.tibia_length, dims.body_height)[1]
 
 
 def swing_problem(dims: Dimensions, swing_height: float) -> str | None:
@@ -117,9 +125,10 @@ def swing_problem(dims: Dimensions, swing_height: float) -> str | None:
     return None
 
 
-def yaw_angle(P: np.ndarray, alpha: float) -> np.ndarray:
+def yaw_angle(P: np.ndarray, alpha) -> np.ndarray:
     """L0 of a leg with phase value ``P`` (its own): the direction of eq. 3.2-3.3, as an angle
-    from the outward lateral axis, positive forward."""
+    from the outward lateral axis, positive forward (``alpha`` a number or an array that
+    broadcasts)."""
     ap = alpha * np.asarray(P, dtype=np.float64)
     return np.arctan2(ap, 1.0 - np.abs(ap))
 
@@ -150,9 +159,10 @@ def _chain(phi: np.ndarray, spacing: np.ndarray) -> tuple[np.ndarray, np.ndarray
 
 
 def _sin_cos(grid: np.ndarray, offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """sin and cos of ``grid[:, None] - offsets`` (M, G, N) by the angle-difference formulas
-    (two sines and cosines of vectors instead of two of the whole array)."""
-    sg, cg = np.sin(grid)[None, :, None], np.cos(grid)[None, :, None]
+    """sin and cos of ``grid - offsets`` (arrays that broadcast, say phases along one axis and
+    segment offsets along another) by the angle-difference formulas: sines and cosines of the
+    two small arrays instead of the whole one."""
+    sg, cg = np.sin(grid), np.cos(grid)
     so, co = np.sin(offsets), np.cos(offsets)
     return sg * co - cg * so, cg * co + sg * so
 
@@ -390,13 +400,10 @@ def simulate_models(specs: list[ModelSpec], times: np.ndarray) -> list[FKModel]:
     grid, at, zero = _grid(np.asarray(times, dtype=np.float64), speed)
     # (M, N, G), one model at a time: one model's temporaries stay in the processor's cache
     along = offsets.transpose(0, 2, 1)                               # (M, N, 1)
-    sg, cg = np.sin(grid), np.cos(grid)                             # as in _sin_cos
-    so, co = np.sin(along), np.cos(along)
     wx, wy = np.empty((M, n, len(grid))), np.empty((M, n, len(grid)))
     for m in range(M):
         one = {key: value[m:m + 1] for key, value in p.items()}
-        wx[m], wy[m] = _wishes(grid - along[m:m + 1], sg * co[m] - cg * so[m],
-                               cg * co[m] + sg * so[m], one)
+        wx[m], wy[m] = _wishes(grid - along[m:m + 1], *_sin_cos(grid, along[m:m + 1]), one)
     velocity = np.empty((M, len(grid), 2))
     viscous = np.array([s.gait.friction == "viscous" for s in specs])
     if viscous.any():
@@ -412,7 +419,7 @@ def simulate_models(specs: list[ModelSpec], times: np.ndarray) -> list[FKModel]:
     # leg is the right one mirrored (eq. 3.4): its phase value is -P, so its yaw is the right
     # one's negative and its direction the right one's opposite
     theta = grid[at][None, :, None] - offsets                        # (M, F, N)
-    P, _ = _sin_cos(grid[at], offsets)
+    P, _ = _sin_cos(grid[at][None, :, None], offsets)
     phi = p["phi1"] * P
     rx, ry = _chain(phi, p["spacing"])
     shape = theta.shape
@@ -428,8 +435,7 @@ def simulate_models(specs: list[ModelSpec], times: np.ndarray) -> list[FKModel]:
     stance = np.empty(shape + (2,), bool)
     stance[..., LEFT], stance[..., RIGHT] = ~right, right
     progress = np.clip((theta - interval_start(k)) / np.pi, 0.0, 1.0)
-    a = p["alpha"] * P                                               # the right leg's alpha P
-    yaw = np.arctan2(a, 1.0 - np.abs(a))
+    yaw = yaw_angle(P, p["alpha"])                                   # the right leg's L0
     lift = np.sin(np.pi * progress) ** 2                             # of the swinging leg
     (s1, s2), (u1, u2) = ([p[name][..., 0, j] for j in (0, 1)] for name in ("stance", "lift"))
     q1, q2 = s1 + lift * (u1 - s1), s2 + lift * (u2 - s2)            # its pitch angles
@@ -437,12 +443,9 @@ def simulate_models(specs: list[ModelSpec], times: np.ndarray) -> list[FKModel]:
     angles[..., LEFT, 0], angles[..., RIGHT, 0] = -yaw, yaw
     angles[..., LEFT, 1], angles[..., RIGHT, 1] = np.where(right, q1, s1), np.where(right, s1, q1)
     angles[..., LEFT, 2], angles[..., RIGHT, 2] = np.where(right, q2, s2), np.where(right, s2, q2)
-
-    def reach(l1, l2):
-        """horizontal reach from the hip and height of the foot for pitch angles l1, l2"""
-        return (p["coxa"] + p["femur"] * np.cos(l1) + p["tibia"] * np.cos(l1 + l2),
-                p["height"] + p["femur"] * np.sin(l1) + p["tibia"] * np.sin(l1 + l2))
-    (h_stance, z_stance), (h_swing, z_swing) = reach(s1, s2), reach(q1, q2)
+    bones = (p["coxa"], p["femur"], p["tibia"], p["height"])
+    (h_stance, z_stance), (h_swing, z_swing) = (reach_and_height(s1, s2, *bones),
+                                                reach_and_height(q1, q2, *bones))
     cy, sy = np.cos(yaw), np.sin(yaw)
     direction = (cy * c - sy * s, cy * s + sy * c)                   # the right leg's L0
     hip = (p["hip"] * c, p["hip"] * s)
