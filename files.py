@@ -96,6 +96,20 @@ def write_bytes(target: Path, data: bytes, tmp_folder: Path | None = None) -> tu
     return finish(tmp, target, size=len(data))
 
 
+def remove_file(path: Path) -> bool:
+    """Remove ``path`` if it is a plain file or a link (the link itself, never what it points
+    to; a folder is left alone); True if something was removed. A failure is a MukadeError
+    naming the file."""
+    path = Path(path)
+    try:
+        if path.is_symlink() or path.is_file():
+            path.unlink()
+            return True
+    except OSError as exc:
+        raise cannot_write(path, exc) from None
+    return False
+
+
 def open_state(path: Path, flags: int, mode: int = 0o644) -> int:
     """Open a file of a run's state folder without following a link (a linked state file
     would make a write land on whatever it points to)."""

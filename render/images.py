@@ -114,7 +114,7 @@ def write_image(path: Path, pixels: np.ndarray, fileformat: str | None = None,
         spec.attribute("png:filter", PNG_FILTER_NONE)
     for name, value in (attributes or {}).items():
         _attribute(spec, name, value)
-    expected = pixels.astype(np.float16) if exr else pixels.astype(np.uint8)
+    expected = pixels.astype(np.float16 if exr else np.uint8, copy=False)
     writing.append(tmp)
     try:
         if not buf.write(str(tmp), dtype):

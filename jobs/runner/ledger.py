@@ -15,12 +15,13 @@ import functools
 import hashlib
 import json
 import os
+import stat
 from importlib import metadata
 from pathlib import Path
 
 import mukade
 from mukade.errors import cannot_write
-from mukade.files import open_state, sha256_file
+from mukade.files import open_state, remove_file, sha256_file
 from mukade.jobs.format.job import Job
 
 from .outputs import STATE_DIR
@@ -77,7 +78,7 @@ def _intact(path: Path, size: int | None, digest: str) -> bool:
     """Is ``path`` a plain file of ``size`` bytes (checked first: cheap) and hash ``digest``?"""
     try:
         info = os.lstat(path)
-        if not os.path.isfile(path) or os.path.islink(path):
+        if not stat.S_ISREG(info.st_mode):        # a link or anything but a plain file
             return False
         if size is not None and info.st_size != size:
             return False
@@ -100,9 +101,7 @@ class FrameLedger:
         self.entries = {}
         try:
             fd = open_state(self.path, os.O_RDONLY)
-        except FileNotFoundError:
-            return
-        except OSError:
+        except OSError:                        # none yet (or unreadable: nothing is done)
             return
         with os.fdopen(fd, "rb") as fh:
             lines = fh.read().decode("utf-8", "replace").splitlines()
@@ -162,8 +161,4 @@ class FrameLedger:
     def forget(self) -> None:
         """--force: every frame is rendered again."""
         self.entries = {}
-        try:
-            if self.path.is_symlink() or self.path.exists():
-                self.path.unlink()
-        except OSError as exc:
-            raise cannot_write(self.path, exc) from None
+        remove_file(self.path)

@@ -53,6 +53,12 @@ SYSTEM_FOLDERS = ("/", "/home", "/root", "/tmp", "/var", "/opt", "/srv", "/mnt",
                   "/var/tmp")
 
 
+def tmp_folder_of(root: Path) -> Path:
+    """The folder of a run's temporaries, in its state folder (so only they are cleaned);
+    workers that know only the run's root write through it too."""
+    return Path(root) / STATE_DIR / TMP_DIR
+
+
 def system_folder(path: Path) -> str | None:
     """Why ``path`` (links followed) is a system folder that no run may write into, or None."""
     real = os.path.realpath(path)
@@ -134,8 +140,8 @@ class OutputDir:
 
     @property
     def tmp_folder(self) -> Path:
-        """Where this run's temporaries go (in its state folder, so only they are cleaned)."""
-        return self.state / TMP_DIR
+        """Where this run's temporaries go (:func:`tmp_folder_of`)."""
+        return tmp_folder_of(self.root)
 
     def prepare(self) -> None:
         root = self.root
@@ -238,12 +244,7 @@ class OutputDir:
     def begin_run(self) -> None:
         """A run starts: the manifest of the run before goes first, so the folder never holds
         a manifest that does not describe what is in it."""
-        manifest = self.root / "manifest.json"
-        try:
-            if manifest.is_symlink() or manifest.is_file():
-                manifest.unlink()
-        except OSError as exc:
-            raise cannot_write(manifest, exc) from None
+        files.remove_file(self.root / "manifest.json")
 
     def finish_run(self) -> list[str]:
         """The run is complete: remove what earlier runs made here and this one did not
@@ -256,12 +257,8 @@ class OutputDir:
         removed = []
 
         def drop(path: Path, rel: str) -> None:
-            try:
-                if path.is_symlink() or path.is_file():
-                    path.unlink()
-                    removed.append(rel)
-            except OSError as exc:
-                raise cannot_write(path, exc) from None
+            if files.remove_file(path):
+                removed.append(rel)
 
         for name in PRODUCTS:
             if name not in made:
@@ -314,13 +311,10 @@ class OutputDir:
                      ) -> None:
         """Note a folder of many files (frames) as one manifest entry that lists each file
         (its path in the run, size and SHA-256)."""
-        entry = {"path": folder, "files": len(contents), "what": what,
-                 "bytes": sum(size for size, _ in contents.values()),
-                 "contents": [{"path": name, "bytes": size, "sha256": digest}
-                              for name, (size, digest) in sorted(contents.items())]}
-        with self._records:
-            self.written = [w for w in self.written if w["path"] != folder]
-            self.written.append(entry)
+        self._put({"path": folder, "files": len(contents), "what": what,
+                   "bytes": sum(size for size, _ in contents.values()),
+                   "contents": [{"path": name, "bytes": size, "sha256": digest}
+                                for name, (size, digest) in sorted(contents.items())]})
 
     def record(self, name: str, size: int | None = None, digest: str | None = None) -> None:
         """Note a file for the manifest (reading it back if its size and hash are not
@@ -331,9 +325,12 @@ class OutputDir:
                 size, digest = path.stat().st_size, files.sha256_file(path)
             except OSError as exc:
                 raise cannot_read(path, exc) from None
-        entry = {"path": name, "bytes": size, "sha256": digest}
+        self._put({"path": name, "bytes": size, "sha256": digest})
+
+    def _put(self, entry: dict) -> None:
+        """Note a manifest entry, in place of an earlier one of the same path."""
         with self._records:
-            self.written = [w for w in self.written if w["path"] != name]
+            self.written = [w for w in self.written if w["path"] != entry["path"]]
             self.written.append(entry)
 
     def remove_folder(self, name: str) -> None:

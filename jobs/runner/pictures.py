@@ -29,7 +29,7 @@ from mukade.sim.trajectory import Trajectory
 from . import faults
 from .executors import RunOptions, run_chunks
 from .ledger import FrameLedger, frame_key_base
-from .outputs import STATE_DIR, TMP_DIR, OutputDir
+from .outputs import STATE_DIR, OutputDir, tmp_folder_of
 from .progress import Progress
 
 THUMB_WIDTH = 240
@@ -202,7 +202,7 @@ class FrameWorker:
         out = []
         plan = self.plan
         root = Path(plan.out_root)
-        tmp = root / STATE_DIR / TMP_DIR
+        tmp = tmp_folder_of(root)
         for f in frames:
             faults.before_frame(f)
             linear, display, stages = self.pipeline.timed(f)
@@ -266,14 +266,12 @@ def render_pictures(job: Job, traj: Trajectory, out: OutputDir, variant: str | N
         ledger.forget()
     ledger.load()
     done = {f for f in order if ledger.done(f, files_of(f))}
-    for f in order:                     # the folders the workers write into, made once here
-        for name in files_of(f):
-            folder = out.path(name).parent
-            if not folder.is_dir():
-                try:
-                    folder.mkdir(parents=True, exist_ok=True)
-                except OSError as exc:
-                    raise cannot_write(folder, exc) from None
+    # the folders the workers write into, made once here
+    for folder in sorted({out.path(name).parent for f in order for name in files_of(f)}):
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise cannot_write(folder, exc) from None
     todo = [f for f in order if f not in done]
     plan = RenderPlan(job, traj, variant, width, height, spp, sampling, out_root=str(out.root),
                       primary={f: primary(f) for f in todo}, raw=job.render.keep_exr)
