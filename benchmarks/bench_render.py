@@ -33,6 +33,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from checks import report
 
 from mukade.jobs.format.loader import load_job, resolve_job_path
 from mukade.jobs.format.spec import QUALITY
@@ -208,9 +209,7 @@ def main() -> int:
     if args.criteria:
         criteria(job, traj, variant, args.repeats, args.reference_spp)
     print()
-    for name, ok in checks.items():
-        print(f"  {'ok  ' if ok else 'MISS'} {name}")
-    return 0 if all(checks.values()) else 1
+    return report(checks)
 
 
 if __name__ == "__main__":

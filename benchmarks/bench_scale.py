@@ -25,6 +25,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from checks import report
+
 MUKADE = Path(sys.executable).with_name("mukade")
 
 
@@ -106,9 +108,7 @@ def main() -> int:
         print(f"sweep: {sweep['combinations']} simulations (10 s each) on {sweep['workers']} "
               f"workers in {sweep['simulate_s']:.1f} s: {sweep['simulations_per_s']:.0f} "
               f"simulations/s ({wall:.1f} s wall for the command)")
-    for name, ok in checks.items():
-        print(f"  {'ok  ' if ok else 'MISS'} {name}")
-    return 0 if all(checks.values()) else 1
+    return report(checks)
 
 
 if __name__ == "__main__":

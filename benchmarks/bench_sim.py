@@ -17,6 +17,8 @@ import statistics
 import sys
 import time
 
+from checks import report
+
 from mukade.jobs.format.loader import load_job, resolve_job_path
 from mukade.sim.simulate import sample_times, simulate
 
@@ -65,9 +67,7 @@ def main() -> int:
     checks = {f"ik >= {TARGET:.0e}": best["ik"] >= TARGET,
               f"fk >= {TARGET:.0e}": best["fk"] >= TARGET,
               "fk at least as fast as ik": best["fk"] >= best["ik"]}
-    for name, ok in checks.items():
-        print(f"  {'ok  ' if ok else 'MISS'} {name}")
-    return 0 if all(checks.values()) else 1
+    return report(checks)
 
 
 if __name__ == "__main__":
