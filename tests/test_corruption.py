@@ -155,8 +155,12 @@ def test_a_vanished_folder_stops_the_run_clearly(tiny_job, tmp_path, llvm_varian
     while time.time() < deadline and len(list((out / "frames").glob("*.png"))) < 5 \
             if (out / "frames").is_dir() else time.time() < deadline:
         time.sleep(0.05)
-    shutil.rmtree(out)
+    # moved away in one step, then removed: an `rm -r` of a folder that is still being
+    # written to can itself fail with "directory not empty"
+    gone = tmp_path / "gone"
+    out.rename(gone)
     _, err = run.communicate(timeout=120)
+    shutil.rmtree(gone)
     assert run.returncode == 1, err
     assert f"the run's folder {out} vanished during the run" in err.strip().splitlines()[-1]
     assert "Traceback" not in err
