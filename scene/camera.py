@@ -34,11 +34,7 @@ class Camera:
     @property
     def axes(self) -> np.ndarray:
         """(3, 3) rows: left, up', dir (Mitsuba's camera frame in world coordinates)."""
-        o, t = np.asarray(self.origin), np.asarray(self.target)
-        d = (t - o) / np.linalg.norm(t - o)
-        left = np.cross(UP_IN_IMAGE, d)
-        left /= np.linalg.norm(left)
-        return np.stack([left, np.cross(d, left), d])
+        return view_axes(np.asarray(self.target) - np.asarray(self.origin))
 
     @property
     def focal(self) -> float:
@@ -79,6 +75,16 @@ class Camera:
         return Camera(self.origin, self.target, self.fov_x_deg, width, height)
 
 
+def view_axes(direction: np.ndarray) -> np.ndarray:
+    """(3, 3) rows: left, up', dir of a camera looking along ``direction`` (any length), as
+    Mitsuba's ``look_at`` builds them with the picture's up :data:`UP_IN_IMAGE`."""
+    d = np.asarray(direction, dtype=np.float64)
+    d = d / np.linalg.norm(d)
+    left = np.cross(UP_IN_IMAGE, d)
+    left /= np.linalg.norm(left)
+    return np.stack([left, np.cross(d, left), d])
+
+
 def view_direction(tilt_deg: float) -> np.ndarray:
     """Looking down, tilted back towards -y (the camera is ahead of the models)."""
     t = math.radians(tilt_deg)
@@ -97,11 +103,7 @@ def fit_distance(points: np.ndarray, target: np.ndarray, direction: np.ndarray,
     points = np.asarray(points, dtype=np.float64)
     target = np.asarray(target, dtype=np.float64)
     probe = Camera((0.0, 0.0, 1.0), (0.0, 0.0, 0.0), fov_x_deg, width, height)
-    d = direction / np.linalg.norm(direction)
-    left = np.cross(UP_IN_IMAGE, d)
-    left /= np.linalg.norm(left)
-    axes = np.stack([left, np.cross(d, left), d])
-    rel = (points - target[:, None, :]) @ axes.T           # camera coords, relative to target
+    rel = (points - target[:, None, :]) @ view_axes(direction).T    # camera coords from target
     ml, mt, mr, mb = margins
 
     def fits(dist):
