@@ -8,6 +8,7 @@ NaN, False, or -1), 2 sides (0 left, 1 right), and K footholds. World frame: z u
 from __future__ import annotations
 
 import io
+import zipfile
 from dataclasses import dataclass, fields
 from pathlib import Path
 
@@ -93,14 +94,34 @@ class Trajectory:
 
     @classmethod
     def load(cls, path: str | Path) -> Trajectory:
-        """Read a ``trajectory.npz``; a ValueError if it is of a newer schema than this
-        mukade reads (a file without ``schema_version`` is of version 1)."""
-        with np.load(path, allow_pickle=False) as data:
-            arrays = {k: data[k] for k in data.files}
+        """Read a ``trajectory.npz``; a ValueError (which does not repeat the path) if it is not
+        one, lacks an array, or is of a newer schema than this mukade reads (a file without
+        ``schema_version`` is of version 1). Arrays this version does not know are ignored."""
+        try:
+            data = np.load(path, allow_pickle=False)
+            if not isinstance(data, np.lib.npyio.NpzFile):
+                raise ValueError("a single numpy array; expected a trajectory.npz archive "
+                                 "(mukade simulate or run writes one)")
+            with data:
+                arrays = {k: data[k] for k in data.files}
+        except ValueError as exc:
+            if "pickle" not in str(exc):
+                raise
+            raise ValueError("not a numpy .npz archive; expected a trajectory.npz "
+                             "(mukade simulate or run writes one)") from None
+        except (zipfile.BadZipFile, EOFError) as exc:
+            raise ValueError(f"a damaged .npz archive ({exc}); expected a trajectory.npz "
+                             "(mukade simulate or run writes one)") from None
         version = int(arrays.pop("schema_version", 1))
         if version > SCHEMA_VERSION:
-            raise ValueError(f"{path}: trajectory schema version {version}; this mukade reads "
+            raise ValueError(f"trajectory schema version {version}; this mukade reads "
                              f"versions up to {SCHEMA_VERSION} (upgrade mukade)")
-        dims = {k: arrays.pop(k) for k in DIMENSION_KEYS}
-        arrays["fps"] = float(arrays["fps"])
-        return cls(dims=dims, **arrays)
+        names = [f.name for f in fields(cls) if f.name != "dims"] + list(DIMENSION_KEYS)
+        missing = [name for name in names if name not in arrays]
+        if missing:
+            raise ValueError(f"no array {', '.join(missing)}; expected every array of "
+                             "docs/trajectory.md (a damaged or foreign file)")
+        dims = {k: arrays[k] for k in DIMENSION_KEYS}
+        values = {name: arrays[name] for name in names if name not in DIMENSION_KEYS}
+        values["fps"] = float(values["fps"])
+        return cls(dims=dims, **values)

@@ -148,6 +148,36 @@ def test_a_newer_trajectory_is_refused_with_a_reason(exported, tmp_path):
     assert code == 2
 
 
+def test_a_damaged_trajectory_gets_one_clear_line(exported, tmp_path, capsys):
+    out, _ = exported
+    good = (out / "trajectory.npz").read_bytes()
+    with np.load(out / "trajectory.npz") as data:
+        arrays = {k: data[k] for k in data.files if k != "phase"}
+    cases = {"junk": "not a numpy .npz archive", "cut": "a damaged .npz archive",
+             "missing": "no array phase; expected every array of docs/trajectory.md",
+             "single": "a single numpy array", "newer": "schema version"}
+    for name, why in cases.items():
+        run = tmp_path / name
+        run.mkdir()
+        path = run / "trajectory.npz"
+        if name == "junk":
+            path.write_bytes(b"hello")
+        elif name == "cut":
+            path.write_bytes(good[:5000])
+        elif name == "missing":
+            np.savez(path, **arrays)
+        elif name == "single":
+            with path.open("wb") as fh:
+                np.save(fh, np.zeros(3))
+        else:
+            np.savez(path, **{**arrays, "phase": 0, "schema_version": SCHEMA_VERSION + 1})
+        assert main(["plot", str(run)]) == 1
+        err = capsys.readouterr().err.strip()
+        assert err.count(str(path)) == 1 and why in err, err
+        assert len(err.splitlines()) == 1 and "internal error" not in err, err
+        assert not (run / "plots").exists()
+
+
 def test_exr_frames_carry_the_camera_and_the_time(tiny_job, tmp_path, llvm_variant):
     import OpenImageIO as oiio
 
