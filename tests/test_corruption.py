@@ -209,7 +209,7 @@ def test_odd_inputs_are_refused_within_seconds(tmp_path):
     deep.write_text('[job]\nname = "x"\nv = ' + "[" * 100_000 + "]" * 100_000 + "\n")
     cases = {fifo: "is a FIFO", Path("/dev/zero"): "is a device",
              huge: "over 1,000,000 bytes", digits: "an integer of 5000 digits",
-             deep: "nested too deeply"}
+             deep: "nested too deeply", tmp_path: "is a folder; expected a TOML job file"}
     for path, why in cases.items():
         t0 = time.perf_counter()
         res = mukade("validate", path, timeout=30)

@@ -197,6 +197,12 @@ def _cross_checks(job: Job, problems: Problems) -> None:
     if job.job.frames < 1:
         problems.add("job.duration", f"{job.job.duration:g} s at {job.job.fps} fps is less than "
                      "one frame; expected at least 1 / fps seconds")
+    elif abs(job.job.duration * job.job.fps - job.job.frames) > 1e-6:
+        fps, frames = job.job.fps, job.job.duration * job.job.fps
+        below, above = math.floor(frames) / fps, math.ceil(frames) / fps
+        problems.add("job.duration", f"{job.job.duration:g} s at {fps} fps is {frames:.6g} "
+                     f"frames; expected a whole number of frames (e.g. {below:g} or "
+                     f"{above:g} s)")
     _work_check(job, problems)
     for i, t in enumerate(job.stills.times):
         if t > job.job.duration:

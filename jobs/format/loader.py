@@ -89,11 +89,11 @@ def parse_value(text: str) -> Any:
         raise ValueError("nested too deeply; expected a value a few levels deep") from None
 
 
-def apply_overrides(raw: dict, overrides: Sequence[str]) -> tuple[list[str], list[str]]:
+def apply_overrides(raw: dict, overrides: Sequence[str]) -> tuple[list[str], dict[str, str]]:
     """Apply ``key.path=value`` overrides to ``raw`` in place.
 
-    Returns (problems, the key paths set)."""
-    problems, paths = [], []
+    Returns (problems, {key path set: the value's text})."""
+    problems, paths = [], {}
     for item in overrides:
         key, sep, value = item.partition("=")
         tokens = parse_key_path(key.strip())
@@ -125,7 +125,13 @@ def apply_overrides(raw: dict, overrides: Sequence[str]) -> tuple[list[str], lis
                                     "table")
                     ok = False
                     break
-                node = node.setdefault(token, [] if isinstance(nxt, int) else {})
+                if token not in node and isinstance(nxt, int):
+                    problems.append(f"--set {item!r}: there is no {here}{show_path([nxt])} "
+                                    f"(the job has no {here}); expected an index into an array "
+                                    "that the job has")
+                    ok = False
+                    break
+                node = node.setdefault(token, {})
         if not ok:
             continue
         last = tokens[-1]
@@ -141,8 +147,23 @@ def apply_overrides(raw: dict, overrides: Sequence[str]) -> tuple[list[str], lis
         except ValueError as exc:
             problems.append(f"--set {show_path(tokens)}: {exc}")
             continue
-        paths.append(show_path(tokens))
+        paths[show_path(tokens)] = value.strip()
     return problems, paths
+
+
+def _as_text(raw: dict, problems, paths: dict[str, str]) -> bool:
+    """Where a ``--set`` value that TOML reads as a number, a date or a boolean (``job.name=123``)
+    is refused for not being a string, put in its text as given. Whether any was."""
+    again = False
+    for p in problems.items:
+        if p.path in paths and "is not a string" in p.message:
+            *above, last = parse_key_path(p.path)
+            node = raw
+            for token in above:
+                node = node[token]
+            node[last] = paths[p.path]
+            again = True
+    return again
 
 
 def _read_bounded(path: Path) -> bytes:
@@ -165,10 +186,11 @@ def _read_bounded(path: Path) -> bytes:
         raise bad_input([f"{path}: is a folder; expected a TOML job file"]) from None
     except OSError as exc:
         raise bad_input([f"{path}: cannot be read ({exc.strerror})"]) from None
+    info = os.fstat(fd)
+    if stat.S_ISDIR(info.st_mode):       # before fdopen, which refuses a folder on its own
+        os.close(fd)
+        raise bad_input([f"{path}: is a folder; expected a TOML job file"])
     with os.fdopen(fd, "rb") as fh:
-        info = os.fstat(fh.fileno())
-        if stat.S_ISDIR(info.st_mode):
-            raise bad_input([f"{path}: is a folder; expected a TOML job file"])
         if not stat.S_ISREG(info.st_mode):
             kind = ("a FIFO" if stat.S_ISFIFO(info.st_mode) else "a device"
                     if stat.S_ISCHR(info.st_mode) or stat.S_ISBLK(info.st_mode) else
@@ -246,6 +268,11 @@ def parse_limits(items: Sequence[str]) -> dict[str, int]:
     return limits
 
 
+def _nested(inner: str, outer: str) -> bool:
+    """Whether key path ``inner`` is ``outer`` or lies within it."""
+    return inner == outer or inner.startswith((outer + ".", outer + "["))
+
+
 def _touches(paths: Sequence[str], key: str) -> bool:
     """Whether one of the override ``paths`` sets ``key`` (or a table that holds it)."""
     return any(key == q or key.startswith(q + ".") or q.startswith(key + ".")
@@ -285,15 +312,18 @@ def load_job(path: str | Path, overrides: Sequence[str] = (),
     path = Path(path)
     warn = warn or (lambda line: print(f"warning: {line}", file=sys.stderr))
     token = ACTIVE_LIMITS.set({**LIMITS, **(limits or {})})
+    warnings: list[str] = []               # said only for a job that is valid
     try:
         raw = read_toml(path)
         bad, paths = apply_overrides(raw, overrides)
         if not stills:
             raw.pop("stills", None)
         else:
-            _drop_late_stills(raw, paths, warn, str(path))
+            _drop_late_stills(raw, paths, warnings.append, str(path))
         try:
             job, problems = validate(raw, source=str(path))
+            if _as_text(raw, problems, paths):
+                job, problems = validate(raw, source=str(path))
         except RecursionError:
             raise bad_input([f"{path}: a value nested too deeply; expected a job file (a few "
                              "levels deep)"]) from None
@@ -301,9 +331,11 @@ def load_job(path: str | Path, overrides: Sequence[str] = (),
         ACTIVE_LIMITS.reset(token)
     lines = [f"{path}: {line}" for line in bad]
     for p in problems.items:
-        note = " (set with --set)" if any(p.path == q or p.path.startswith(q + ".")
-                                          or p.path.startswith(q + "[") for q in paths) else ""
+        note = " (set with --set)" if any(_nested(p.path, q) or _nested(q, p.path)
+                                          for q in paths) else ""
         lines.append(f"{path}: {p}{note}")
     if lines:
         raise bad_input(lines)
+    for line in warnings:
+        warn(line)
     return job

@@ -265,10 +265,12 @@ class Numbers(Spec):
 @dataclass(frozen=True)
 class Axis(Spec):
     """The values of one sweep axis: an array of numbers, or a table {from, to, step} with
-    ``to`` included; at most ``most`` values."""
+    ``to`` included; at most as many values as the limit ``limit_name`` allows combinations
+    (``most`` where no limits are active)."""
 
     item: Number = Number()
-    most: int = 1001
+    most: int = 20_000
+    limit_name: str = "sweep"
 
     def expect(self) -> str:
         return (f"an array of numbers, each {self.item.expect()}, or a table "
@@ -297,9 +299,10 @@ class Axis(Spec):
                              f"{got['from']:g}; expected to >= from")
                 return INVALID
             count = int(math.floor((got["to"] - got["from"]) / got["step"] + 1e-9)) + 1
-            if count > self.most:
+            most = int(limit(self.limit_name, self.most))
+            if count > most:
                 problems.add(path, f"{count} values is over the limit; expected at most "
-                             f"{self.most}")
+                             f"{most} (raise with --limit {self.limit_name}=N)")
                 return INVALID
             return tuple(round(got["from"] + k * got["step"], 10) for k in range(count))
         if isinstance(value, list) and value:
@@ -311,8 +314,10 @@ class Axis(Spec):
                     return INVALID
                 out.append(got)
             return tuple(out)
-        problems.add(path, f"{show(value)} is not an axis; expected an array of numbers or a "
-                     "table {from = ..., to = ..., step = ...}")
+        what = ("an empty array" if isinstance(value, list) else f"{show(value)} is not an "
+                "axis")
+        problems.add(path, f"{what}; expected an array of at least one number or a table "
+                     "{from = ..., to = ..., step = ...}")
         return INVALID
 
 
@@ -433,8 +438,8 @@ def numbers(default, *, min_items=0, max_items=100, doc="", **item):
                         max_items=max_items), default)
 
 
-def axis(default, *, doc="", default_doc="", most=1001, **item):
-    return spec(Axis(doc=doc, item=Number(**item), most=most), default, default_doc)
+def axis(default, *, doc="", default_doc="", **item):
+    return spec(Axis(doc=doc, item=Number(**item)), default, default_doc)
 
 
 def pairs(default, *, names, doc="", default_doc="", **item):

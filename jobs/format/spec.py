@@ -52,7 +52,7 @@ class JobInfo:
                      doc="names the output folder, `output/<name>/`")
     title: str = text("", max_length=120, doc="a caption for tables and figures")
     duration: float = num(10.0, lo=0, hi=3600, lo_open=True, unit="seconds",
-                          doc="length of the run")
+                          doc="length of the run: a whole number of frames at `fps`")
     fps: int = num(30, lo=1, hi=240, integer=True, doc="samples (frames) per second")
 
     @property
