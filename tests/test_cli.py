@@ -53,6 +53,56 @@ def test_verbose_says_where_the_time_went_and_what_was_written(tiny_job, tmp_pat
     assert f"{out / 'trajectory.npz'}" in err and f"{out / 'manifest.json'}" in err
 
 
+def test_verbose_validate_and_plot_say_more(tiny_job, tmp_path, capsys):
+    job = tiny_job()
+    assert main(["validate", str(job), "-v"]) == 0
+    err = capsys.readouterr().err
+    assert "model A: walk 1, undulation 0" in err and "pictures: 160x90" in err
+    out = tmp_path / "run"
+    assert main(["simulate", str(job), "--out", str(out), "-q"]) == 0
+    assert main(["plot", str(out), "-v"]) == 0
+    err = capsys.readouterr().err
+    assert f"{out / 'plots' / 'distance.png'}" in err and f"{out / 'plots' / 'phase.svg'}" in err
+
+
+def status(argv) -> int:
+    """main's exit status, also where argparse itself refuses an argument."""
+    try:
+        return main(argv)
+    except SystemExit as stop:
+        return stop.code
+
+
+def test_arguments_that_cannot_be_used_are_refused(tiny_job, tmp_path, capsys):
+    job = str(tiny_job())
+    (tmp_path / "file").write_text("x")
+    cases = [(["--address", "1.2.3.4:6379"], "expected --executor ray with it"),
+             (["--out", ""], "an empty folder name"),
+             (["--out", str(tmp_path / "file" / "sub")], "is a file, not a folder")]
+    for extra, why in cases:
+        assert status(["simulate", job, *extra]) == 2, extra
+        assert why in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file", "job.toml"]
+
+
+def test_set_values_read_as_the_job_means_them(tiny_job, capsys):
+    job = str(tiny_job())
+    # a number or a date where the job wants a string is taken as its text
+    assert main(["validate", job, "--set", "job.name=123", "--set", "models[0].label=1",
+                 "--set", "job.title=2024-01-01"]) == 0
+    assert "job '123'" in capsys.readouterr().out
+    # an index into an array the job does not have: one line, nothing made up
+    assert main(["validate", "paper/sweep", "--set", "models[0].walk=1"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "there is no models[0] (the job has no models)" in err[0]
+    assert main(["validate", "paper/sweep", "--set", "sweep.walk=[]"]) == 2
+    assert "sweep.walk: an empty array; expected an array of at least one number" in \
+        capsys.readouterr().err
+    # a job that is invalid anyway says so, without warnings about its stills first
+    assert main(["validate", "paper/verification1", "--set", "job.duration=0.01"]) == 2
+    assert "warning" not in capsys.readouterr().err
+
+
 def test_a_job_from_standard_input(tiny_job, tmp_path, monkeypatch, capsys):
     text = tiny_job().read_bytes()
     monkeypatch.setattr(sys, "stdin", io.TextIOWrapper(io.BytesIO(text)))

@@ -251,3 +251,23 @@ def test_mukade_paper_writes_every_figure_and_table(tmp_path, llvm_variant, caps
         assert table.startswith(f"# Table {number.replace('_', '.')}")
         assert f"`table_{number}.md`" in index
     assert "| thesis (m) | 41.175 | 58.888 | 59.152 |" in (folder / "table_4_3.md").read_text()
+
+
+@pytest.mark.slow
+def test_a_shortened_paper_run_leaves_out_the_late_figures(tmp_path, llvm_variant, capsys):
+    folder = tmp_path / "paper"
+    assert main(["paper", "--out", str(folder), "--quality", "draft",
+                 "--set", "job.duration=6"]) == 0
+    err = capsys.readouterr().err
+    assert err.count("10 s is after the end of the run shortened by --set job.duration=6") == 3
+    assert (folder / "figure_4_1.png").is_file() and (folder / "figure_4_3.png").is_file()
+    assert not (folder / "figure_4_2.png").exists() and not (folder / "figure_4_4.png").exists()
+    assert "t = 5 s" in (folder / "README.md").read_text()
+
+
+def test_a_paper_override_that_fits_no_job_writes_nothing(tmp_path, capsys):
+    folder = tmp_path / "paper"
+    for bad in ("job.durationx=1", "models[3].walk=0.5"):     # verification 3 has 3 models
+        assert main(["paper", "--out", str(folder), "--set", bad]) == 2
+        assert "Traceback" not in capsys.readouterr().err
+        assert not folder.exists()

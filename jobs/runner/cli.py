@@ -26,6 +26,7 @@ from mukade.errors import (
     TERMINATED,
     MukadeError,
     Terminated,
+    bad_input,
     reason,
 )
 from mukade.jobs.format.loader import (
@@ -35,7 +36,7 @@ from mukade.jobs.format.loader import (
     read_toml,
     resolve_job_path,
 )
-from mukade.jobs.format.spec import QUALITY, VARIANT_CHOICES
+from mukade.jobs.format.spec import LIMITS, QUALITY, VARIANT_CHOICES
 
 from .executors import EXECUTORS, RunOptions
 from .run import OUTPUT_ROOT, default_output, execute, summary_table, sweep_summary
@@ -112,7 +113,27 @@ def cmd_validate(args) -> int:
                 else f"{len(job.models)} model(s)")
         say(f"ok: {text}: job '{job.name}', {what}, {job.job.duration:g} s at "
             f"{job.job.fps} fps ({job.job.frames} frames)")
+        _describe(job)
     return status
+
+
+def _describe(job, out_dir: Path | None = None, options: RunOptions | None = None,
+              pictures: bool = True) -> None:
+    """--verbose: the settings a job runs with."""
+    what = (f"a sweep of {job.sweep.count} simulations" if job.sweep is not None
+            else f"{len(job.models)} model(s): {', '.join(m.label for m in job.models)}")
+    where = ""
+    if out_dir is not None and options is not None:
+        where = (f"; output {out_dir}/; executor {options.executor}, workers "
+                 f"{options.workers or 'one per core'}")
+    detail(f"job '{job.name}' from {job.source}: {what}, {job.job.duration:g} s at "
+           f"{job.job.fps} fps{where}")
+    for m in job.models:
+        detail(f"  model {m.label}: walk {m.walk:g}, undulation {m.undulation:g}")
+    if pictures:
+        width, height, spp = job.render.resolved()
+        detail(f"pictures: {width}x{height}, {job.render.sampling} sampling, {spp} spp, "
+               f"variant {job.render.variant}")
 
 
 def _overrides(args) -> list[str]:
@@ -135,17 +156,8 @@ def _execute(args, pictures: bool) -> int:
     out_dir = Path(args.out) if args.out else default_output(job)
     confine = None if args.out else OUTPUT_ROOT
     started = time.perf_counter()
-    options = RunOptions(executor=args.executor, workers=args.workers, address=args.address,
-                         force=getattr(args, "force", False))
-    what = (f"a sweep of {job.sweep.count} simulations" if job.sweep is not None
-            else f"{len(job.models)} model(s): {', '.join(m.label for m in job.models)}")
-    detail(f"job '{job.name}' from {job.source}: {what}, {job.job.duration:g} s at "
-           f"{job.job.fps} fps; output {out_dir}/; executor {options.executor}, workers "
-           f"{options.workers or 'one per core'}")
-    if pictures:
-        width, height, spp = job.render.resolved()
-        detail(f"pictures: {width}x{height}, {job.render.sampling} sampling, {spp} spp, "
-               f"variant {job.render.variant}")
+    options = _run_options(args)
+    _describe(job, out_dir, options, pictures)
     result = execute(job, out_dir, command=sys.argv, overrides=overrides, pictures=pictures,
                      options=options, confine=confine, log=progress_stream(),
                      allow_foreign=args.allow_nonempty_out)
@@ -155,11 +167,12 @@ def _execute(args, pictures: bool) -> int:
         say(summary_table(result.metrics))
     made = result.pictures
     if made is not None:
-        per = made.timings["frames_s"] / max(made.rendered + made.resumed, 1)
+        per = (f", {made.timings['frames_s'] / made.rendered:.2f} s/frame" if made.rendered
+               else "")
         resumed = f", {made.resumed} kept from an earlier run" if made.resumed else ""
         say(f"rendered {made.rendered} frames{resumed} ({made.variant}, "
             f"{made.width}x{made.height}, {spp_text(made)}) in "
-            f"{made.timings['frames_s']:.1f} s, {per:.2f} s/frame")
+            f"{made.timings['frames_s']:.1f} s{per}")
     say(f"wrote {out_dir}/ in {time.perf_counter() - started:.1f} s")
     if VERBOSITY["level"] > 0:
         _details(result, out_dir)
@@ -215,6 +228,8 @@ def cmd_plot(args) -> int:
         written = redraw(Path(folder))
         say(f"wrote {len(written)} files into {Path(folder) / 'plots'}/ in "
             f"{time.perf_counter() - started:.1f} s")
+        for name in written:
+            detail(f"  {Path(folder) / name}")
     return 0
 
 
@@ -222,7 +237,7 @@ def cmd_paper(args) -> int:
     from .paper import make_paper  # matplotlib and Mitsuba, only when needed
     started = time.perf_counter()
     folder = Path(args.out) if args.out else OUTPUT_ROOT / "paper"
-    options = RunOptions(executor=args.executor, workers=args.workers, address=args.address)
+    options = _run_options(args)
     index = make_paper(folder, _overrides(args), options,
                        allow_foreign=args.allow_nonempty_out)
     for entry in index:
@@ -230,6 +245,20 @@ def cmd_paper(args) -> int:
     say(f"wrote {folder}/ ({len(index)} figures and tables, index in README.md) in "
         f"{time.perf_counter() - started:.1f} s")
     return 0
+
+
+def _run_options(args) -> RunOptions:
+    if args.address and args.executor != "ray":
+        raise bad_input(f"--address {args.address}: a Ray cluster's address, but the executor "
+                        f"is {args.executor}; expected --executor ray with it")
+    return RunOptions(executor=args.executor, workers=args.workers, address=args.address,
+                      force=getattr(args, "force", False))
+
+
+def folder_arg(text: str) -> str:
+    if not text.strip():
+        raise argparse.ArgumentTypeError("an empty folder name; expected a folder")
+    return text
 
 
 def positive_int(text: str) -> int:
@@ -289,7 +318,8 @@ def build_parser() -> argparse.ArgumentParser:
         "write trajectories, metrics and the thesis' distance tables; or sweep many mixes.",
         epilog="Exit status: 0 done, 1 a run that failed (fix the cause and run the same "
         "command again to resume), 2 a bad job file or argument (nothing written), 130 "
-        "interrupted. MUKADE_DEBUG=1 prints the traceback of any error. "
+        "interrupted (Ctrl-C), 143 stopped by SIGTERM (both resumable). MUKADE_DEBUG=1 "
+        "prints the traceback of any error. "
         "`mukade COMMAND --help` shows each command's options and examples.")
     parser.add_argument("--version", action="version", version=f"mukade {version()}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -315,14 +345,15 @@ def build_parser() -> argparse.ArgumentParser:
                        help="override a job setting, e.g. --set job.duration=2 or "
                        "--set models[0].walk=0.5 (repeatable)")
         p.add_argument("--limit", action="append", metavar="NAME=N",
-                       help="raise a safety limit (models, segments, frames, width, height, "
-                       "sweep), e.g. --limit frames=500000")
+                       help=f"raise a safety limit ({', '.join(LIMITS)}), e.g. "
+                       "--limit frames=500000 (repeatable)")
 
     def job_command(name, func):
         p = command(name, func)
         p.add_argument("file", metavar="FILE", help="job file, a bundled job's name (e.g. "
                        "paper/verification1), or - to read the job from standard input")
-        p.add_argument("--out", metavar="DIR", help="output folder (default output/<job name>/)")
+        p.add_argument("--out", metavar="DIR", type=folder_arg,
+                       help="output folder (default output/<job name>/)")
         out_anyway(p)
         overrides(p)
         p.add_argument("--export-meshes", choices=("glb", "ply"), metavar="FORMAT",
@@ -354,7 +385,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("folders", nargs="+", metavar="RUN_DIR",
                    help="the folder of a run (as mukade simulate or run wrote it)")
     p = command("paper", cmd_paper)
-    p.add_argument("--out", metavar="DIR", help="output folder (default output/paper/)")
+    p.add_argument("--out", metavar="DIR", type=folder_arg,
+                   help="output folder (default output/paper/)")
     out_anyway(p)
     overrides(p)
     p.add_argument("--variant", choices=VARIANT_CHOICES, help="Mitsuba variant")

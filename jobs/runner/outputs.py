@@ -156,6 +156,11 @@ class OutputDir:
                               "the run (a new one, or an earlier run's)", BAD_INPUT)
         try:
             root.mkdir(parents=True, exist_ok=True)
+        except NotADirectoryError:
+            above = next(p for p in root.parents if p.exists())
+            raise MukadeError(f"--out {root}: {above} is a file, not a folder; expected a "
+                              "folder for the run (a new one, or an earlier run's)",
+                              BAD_INPUT) from None
         except OSError as exc:
             raise MukadeError(f"cannot create the output folder {root}: "
                               f"{exc.strerror or exc}") from None

@@ -44,18 +44,20 @@ def _run(name: str) -> str:
 
 
 def make_paper(folder: Path, overrides=(), options: RunOptions | None = None,
-               log=sys.stderr, allow_foreign: bool = False) -> list[dict]:
+               log=None, allow_foreign: bool = False) -> list[dict]:
     """Run the three verifications (stills only) into ``folder/runs`` and write the figures,
     tables and their index into ``folder``. Returns the index: [{file, reproduces}]."""
     folder = Path(folder)
     index: list[dict] = []
     results = {}
+    # every job is read and checked before anything is written or rendered
+    jobs = {name: load_job(resolve_job_path(f"paper/{name}"),
+                           list(STILLS_ONLY) + list(overrides)) for name, _ in RUNS}
     out = OutputDir(folder, allow_foreign=allow_foreign)     # locked first: this command's
     out.prepare()
     try:
         for name, stills in RUNS:
-            job = load_job(resolve_job_path(f"paper/{name}"),
-                           list(STILLS_ONLY) + list(overrides))
+            job = jobs[name]
             results[name] = execute(job, folder / "runs" / name, command=sys.argv,
                                     overrides=list(STILLS_ONLY) + list(overrides),
                                     pictures=stills, log=log,
@@ -70,9 +72,11 @@ def make_paper(folder: Path, overrides=(), options: RunOptions | None = None,
                           "reproduces": f"figure {number}: {what}"})
         for name, numbers in STILLS.items():
             run = results[name]
-            times = load_job(resolve_job_path(f"paper/{name}")).stills.times
-            for number, t in zip(numbers, times, strict=True):
-                still = run.out.path(f"stills/frame_{int(round(t * traj.fps)):05d}.png")
+            # the job's stills as run: a run shortened by --set leaves the late ones out
+            # (a warning says so), and their figures with them
+            for number, t in zip(numbers, jobs[name].stills.times):
+                frame = int(round(t * jobs[name].job.fps))
+                still = run.out.path(f"stills/frame_{frame:05d}.png")
                 try:
                     out.write_bytes(_name(number, "png"), still.read_bytes())
                 except OSError as exc:

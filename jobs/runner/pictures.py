@@ -117,8 +117,9 @@ class PictureResult:
 
 
 def export_meshes(job: Job, traj: Trajectory, out: OutputDir, fmt: str, frames=None,
-                  log=sys.stderr) -> int:
+                  log=None) -> int:
     """Write ``meshes/frame_NNNNN.<fmt>`` for each frame (default: every frame of the run)."""
+    log = sys.stderr if log is None else log
     scene = job_scene(job, traj, 64, 36)
     frames = range(job.job.frames) if frames is None else frames
     progress = Progress(len(frames), f"exporting {fmt}", stream=log)
@@ -223,11 +224,13 @@ class FrameWorker:
 
 
 def render_pictures(job: Job, traj: Trajectory, out: OutputDir, variant: str | None = None,
-                    log=sys.stderr, options: RunOptions | None = None) -> PictureResult:
+                    log=None, options: RunOptions | None = None) -> PictureResult:
     """Render the run's frames and make its stills, figure, contact sheet and video.
 
     Frames finished by an earlier run of the same job (same pixels' key) are read back instead
-    of rendered; ``options.force`` renders everything again."""
+    of rendered; ``options.force`` renders everything again. ``log``: where progress goes
+    (default: standard error as it is at the call)."""
+    log = sys.stderr if log is None else log
     options = options or RunOptions()
     variant = variant or backend.choose_variant(job.render.variant,
                                                 warn=lambda msg: print(msg, file=sys.stderr))

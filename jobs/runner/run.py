@@ -48,7 +48,7 @@ def simulate_job(job: Job) -> Trajectory:
 
 def execute(job: Job, out_dir: Path, *, command: list[str] | None = None,
             overrides: list[str] | None = None, pictures: bool = False,
-            log: TextIO = sys.stderr, options=None, confine: Path | None = None,
+            log: TextIO | None = None, options=None, confine: Path | None = None,
             allow_foreign: bool = False) -> RunResult:
     """Simulate ``job`` and write its files into ``out_dir``; the manifest is written last.
 
@@ -57,7 +57,9 @@ def execute(job: Job, out_dir: Path, *, command: list[str] | None = None,
     options : how to run the work (executor, workers, force), see :class:`.executors.RunOptions`.
     confine : a folder the output must stay inside (links out of it are refused).
     allow_foreign : write into a folder that holds other files and is not a run's.
+    log : where progress goes (default: standard error as it is at the call)
     """
+    log = sys.stderr if log is None else log
     options = options or RunOptions()
     with executors.session(options):               # Ray is joined before any file is opened
         out = OutputDir(out_dir, confine=confine, allow_foreign=allow_foreign)
