@@ -55,30 +55,36 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def _right_of(forward: np.ndarray) -> np.ndarray:
-    """(n, 3) the segments' right axes (x of the segment frame) from their forward axes."""
-    return np.stack([forward[:, 1], -forward[:, 0], np.zeros(len(forward))], axis=-1)
+    """(..., 3) the segments' right axes (x of the segment frame) from their forward axes."""
+    right = np.zeros(forward.shape)
+    right[..., 0], right[..., 1] = forward[..., 1], -forward[..., 0]
+    return right
 
 
 def leg_points(body: np.ndarray, forward: np.ndarray, angles: np.ndarray,
                dims: Dimensions) -> np.ndarray:
-    """(n, 2, 4, 3) hip, end of L0, knee and foot tip of every leg, by forward kinematics of the
-    joint angles. body, forward : (n, 3); angles : (n, 2, 3)."""
+    """(..., n, 2, 4, 3) hip, end of L0, knee and foot tip of every leg, by forward kinematics
+    of the joint angles. body, forward : (..., n, 3); angles : (..., n, 2, 3)."""
     right = _right_of(forward)
-    out = SIDE_SIGN[None, :, None] * right[:, None, :]                     # (n, 2, 3)
+    out = SIDE_SIGN[:, None] * right[..., None, :]                        # (..., n, 2, 3)
     yaw, q1, q2 = angles[..., 0], angles[..., 1], angles[..., 2]
-    d = np.cos(yaw)[..., None] * out + np.sin(yaw)[..., None] * forward[:, None, :]
-    hip = body[:, None, :] + dims.hip_offset * out
+    d = np.cos(yaw)[..., None] * out + np.sin(yaw)[..., None] * forward[..., None, :]
+    hip = body[..., None, :] + dims.hip_offset * out
     coxa = hip + dims.coxa_length * d
     knee = coxa + dims.femur_length * (np.cos(q1)[..., None] * d + np.sin(q1)[..., None] * UP)
     q12 = q1 + q2
     foot = knee + dims.tibia_length * (np.cos(q12)[..., None] * d + np.sin(q12)[..., None] * UP)
-    return np.stack([hip, coxa, knee, foot], axis=2)
+    return np.stack([hip, coxa, knee, foot], axis=-2)
 
 
-class _ModelPoser:
-    def __init__(self, traj: Trajectory, m: int):
-        self.m = m
-        self.dims = model_dimensions(traj, m)
+class _GroupPoser:
+    """Poses the models of one build (the same dimensions, so the same templates) together:
+    every array has the models as its first axis, so a frame costs one set of numpy calls per
+    build rather than per model."""
+
+    def __init__(self, traj: Trajectory, models: list[int]):
+        self.models = models
+        self.dims = model_dimensions(traj, models[0])
         self.n = self.dims.segments
         self.parts: PartSet = part_set(self.dims)
         p = self.parts
@@ -93,58 +99,67 @@ class _ModelPoser:
             _stack_faces(p.bone.faces, bones, vb),
             _stack_faces(p.ball.faces, bones, vj, start=bones * vb)]).astype(np.int32)
         self.legs_count = bones * (vb + vj)
-        self.bone_radius = np.array(p.bone_radius)
-        self.joint_radius = np.array(p.joint_radius)
+        self.bone_radius = np.array(p.bone_radius)[:, None]               # per bone
+        self.joint_radius = np.array(p.joint_radius)[:, None, None]
+        self.up = np.broadcast_to(UP, (len(models), n, 3))
 
     def pose(self, traj: Trajectory, f: int) -> tuple[np.ndarray, np.ndarray]:
-        n, p = self.n, self.parts
-        body = traj.body_position[self.m, f, :n]
-        forward = traj.body_forward[self.m, f, :n]
+        """(G, body vertices, 3) and (G, legs vertices, 3) float32 of the group's models."""
+        n, p, g = self.n, self.parts, len(self.models)
+        body = traj.body_position[self.models, f, :n]                       # (G, n, 3)
+        forward = traj.body_forward[self.models, f, :n]
         right = _right_of(forward)
-        frames = np.stack([right, forward, np.broadcast_to(UP, (n, 3))], axis=1)  # (n, 3, 3)
-        segs = body[:, None, :] + p.segment.vertices @ frames
-        head = body[0] + p.head.vertices @ frames[0]
-        body_v = np.concatenate([head, segs.reshape(-1, 3)])
+        frames = np.stack([right, forward, self.up], axis=-2)               # (G, n, 3, 3)
+        segs = body[..., None, :] + p.segment.vertices @ frames
+        head = body[:, 0, None, :] + p.head.vertices @ frames[:, 0]
+        body_v = np.concatenate([head, segs.reshape(g, -1, 3)], axis=1)
 
-        pts = leg_points(body, forward, traj.joint_angles[self.m, f, :n], self.dims)
-        start, end = pts[:, :, :3], pts[:, :, 1:]                          # (n, 2, 3, 3)
+        pts = leg_points(body, forward, traj.joint_angles[self.models, f, :n], self.dims)
+        start, end = pts[..., :3, :], pts[..., 1:, :]                       # (G, n, 2, 3, 3)
         axis = end - start
         length = np.linalg.norm(axis, axis=-1, keepdims=True)
         # every bone of a leg lies in the vertical plane of its L0 direction: the plane's
         # horizontal normal is a side axis shared by the three bones
-        reach = pts[:, :, 3] - pts[:, :, 0]
+        reach = pts[..., 3, :] - pts[..., 0, :]
         side = np.zeros(reach.shape)                                       # UP x reach
         side[..., 0], side[..., 1] = 0.0 - reach[..., 1], reach[..., 0]
         side /= np.maximum(np.linalg.norm(side, axis=-1, keepdims=True), 1e-12)
-        side = np.broadcast_to(side[:, :, None, :], axis.shape)
+        side = np.broadcast_to(side[..., None, :], axis.shape)
         x = axis / np.maximum(length, 1e-12)
         z = _cross(x, side)
-        radius = self.bone_radius[None, None, :, None]
         # each bone's frame, rows scaled: template x runs along the bone, y and z are radii
-        frames = np.stack([length * x, radius * side, radius * z], axis=-2)   # (n, 2, 3, 3, 3)
+        frames = np.stack([length * x, self.bone_radius * side, self.bone_radius * z],
+                          axis=-2)                                          # (G, n, 2, 3, 3, 3)
         bones = start[..., None, :] + p.bone.vertices @ frames
-        joints = (start[..., None, :]
-                  + self.joint_radius[None, None, :, None, None] * p.ball.vertices)
-        legs_v = np.concatenate([bones.reshape(-1, 3), joints.reshape(-1, 3)])
+        joints = start[..., None, :] + self.joint_radius * p.ball.vertices
+        legs_v = np.concatenate([bones.reshape(g, -1, 3), joints.reshape(g, -1, 3)], axis=1)
         return body_v.astype(np.float32), legs_v.astype(np.float32)
 
 
 class Poser:
-    """Poses every model of a trajectory; ``meshes`` lists the meshes it fills."""
+    """Poses every model of a trajectory; ``meshes`` lists the meshes it fills, model by
+    model."""
 
     def __init__(self, traj: Trajectory):
         self.traj = traj
-        self.models = [_ModelPoser(traj, m) for m in range(traj.models)]
+        builds: dict[Dimensions, list[int]] = {}
+        for m in range(traj.models):
+            builds.setdefault(model_dimensions(traj, m), []).append(m)
+        self.groups = [_GroupPoser(traj, models) for models in builds.values()]
+        group_of = {m: group for group in self.groups for m in group.models}
         self.meshes = []
-        for mp in self.models:
-            self.meshes.append(MeshSpec(f"{mp.m}.body", mp.m, "body", mp.body_faces,
-                                        mp.body_count))
-            self.meshes.append(MeshSpec(f"{mp.m}.legs", mp.m, "legs", mp.legs_faces,
-                                        mp.legs_count))
+        for m in range(traj.models):
+            group = group_of[m]
+            self.meshes.append(MeshSpec(f"{m}.body", m, "body", group.body_faces,
+                                        group.body_count))
+            self.meshes.append(MeshSpec(f"{m}.legs", m, "legs", group.legs_faces,
+                                        group.legs_count))
 
     def pose(self, f: int) -> dict[str, np.ndarray]:
         """{mesh name: (V, 3) float32 world vertices} at sample ``f``."""
         out = {}
-        for mp in self.models:
-            out[f"{mp.m}.body"], out[f"{mp.m}.legs"] = mp.pose(self.traj, f)
-        return out
+        for group in self.groups:
+            body, legs = group.pose(self.traj, f)
+            for i, m in enumerate(group.models):
+                out[f"{m}.body"], out[f"{m}.legs"] = body[i], legs[i]
+        return {spec.name: out[spec.name] for spec in self.meshes}

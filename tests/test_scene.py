@@ -52,6 +52,21 @@ def test_pose_keeps_vertex_counts_and_follows_the_trajectory(traj):
     assert np.abs(body - traj.body_position[0, 5, :21]).max() < 1e-4
 
 
+def test_models_of_one_build_are_posed_together_as_each_alone():
+    specs = [ModelSpec("A", 1.0, 0.0, lane_x=7.0), ModelSpec("B", 0.5, 0.5, lane_x=0.0),
+             ModelSpec("C", 0.0, 1.0, lane_x=-7.0, dims=Dimensions(segments=9))]
+    times = sample_times(1.0, 15)
+    together = Poser(simulate(specs, times, 15))
+    assert [g.models for g in together.groups] == [[0, 1], [2]]
+    for m, spec in enumerate(specs):
+        alone = Poser(simulate([spec], times, 15))
+        for f in (0, 9):
+            posed, own = together.pose(f), alone.pose(f)
+            for part in ("body", "legs"):
+                assert np.array_equal(posed[f"{m}.{part}"], own[f"0.{part}"])
+                assert posed[f"{m}.{part}"].flags.c_contiguous
+
+
 def test_leg_forward_kinematics_reaches_the_trajectory_feet(traj):
     for m in range(traj.models):
         n = traj.segments(m)
