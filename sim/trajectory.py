@@ -97,21 +97,25 @@ class Trajectory:
         """Read a ``trajectory.npz``; a ValueError (which does not repeat the path) if it is not
         one, lacks an array, or is of a newer schema than this mukade reads (a file without
         ``schema_version`` is of version 1). Arrays this version does not know are ignored."""
+        expected = "expected a trajectory.npz (mukade simulate or run writes one)"
         try:
             data = np.load(path, allow_pickle=False)
-            if not isinstance(data, np.lib.npyio.NpzFile):
-                raise ValueError("a single numpy array; expected a trajectory.npz archive "
-                                 "(mukade simulate or run writes one)")
-            with data:
-                arrays = {k: data[k] for k in data.files}
-        except ValueError as exc:
-            if "pickle" not in str(exc):
-                raise
-            raise ValueError("not a numpy .npz archive; expected a trajectory.npz "
-                             "(mukade simulate or run writes one)") from None
+        except ValueError:           # numpy's words for bytes that are neither .npz nor .npy
+            raise ValueError(f"not a numpy .npz archive; {expected}") from None
         except (zipfile.BadZipFile, EOFError) as exc:
-            raise ValueError(f"a damaged .npz archive ({exc}); expected a trajectory.npz "
-                             "(mukade simulate or run writes one)") from None
+            raise ValueError(f"a damaged .npz archive ({exc}); {expected}") from None
+        if not isinstance(data, np.lib.npyio.NpzFile):
+            raise ValueError(f"a single numpy array, not an .npz archive; {expected}")
+        arrays = {}
+        with data:
+            for name in data.files:
+                try:
+                    arrays[name] = data[name]
+                except ValueError:    # an array of Python objects (pickled)
+                    raise ValueError(f"array {name} holds Python objects; {expected}") from None
+                except (zipfile.BadZipFile, EOFError, OSError) as exc:
+                    raise ValueError(f"a damaged .npz archive (array {name}: {exc}); "
+                                     f"{expected}") from None
         version = int(arrays.pop("schema_version", 1))
         if version > SCHEMA_VERSION:
             raise ValueError(f"trajectory schema version {version}; this mukade reads "

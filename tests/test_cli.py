@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 
+from mukade.jobs.format.loader import load_job
 from mukade.jobs.runner.cli import COMMANDS, build_parser, main
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -73,8 +74,9 @@ def status(argv) -> int:
         return stop.code
 
 
-def test_arguments_that_cannot_be_used_are_refused(tiny_job, tmp_path, capsys):
+def test_arguments_that_cannot_be_used_are_refused(tiny_job, tmp_path, monkeypatch, capsys):
     job = str(tiny_job())
+    monkeypatch.chdir(tmp_path)                   # where a default output/ would go
     (tmp_path / "file").write_text("x")
     cases = [(["--address", "1.2.3.4:6379"], "expected --executor ray with it"),
              (["--out", ""], "an empty folder name"),
@@ -88,9 +90,16 @@ def test_arguments_that_cannot_be_used_are_refused(tiny_job, tmp_path, capsys):
 def test_set_values_read_as_the_job_means_them(tiny_job, capsys):
     job = str(tiny_job())
     # a number or a date where the job wants a string is taken as its text
-    assert main(["validate", job, "--set", "job.name=123", "--set", "models[0].label=1",
-                 "--set", "job.title=2024-01-01"]) == 0
+    sets = ["job.name=123", "models[0].label=1", "job.title=2024-01-01", "job.title=12:30:00"]
+    assert main(["validate", job, *[a for s in sets for a in ("--set", s)]]) == 0
     assert "job '123'" in capsys.readouterr().out
+    read = load_job(job, sets[:3])
+    assert (read.name, read.models[0].label, read.job.title) == ("123", "1", "2024-01-01")
+    assert load_job(job, sets[3:]).job.title == "12:30:00"
+    # but not an array, nor a value that a later --set replaced
+    assert main(["validate", job, "--set", "job.title=[1, 2]"]) == 2
+    assert main(["validate", job, "--set", "job.name=123", "--set", "job={name = 7}"]) == 2
+    assert "job.name: 7 is not a string" in capsys.readouterr().err
     # an index into an array the job does not have: one line, nothing made up
     assert main(["validate", "paper/sweep", "--set", "models[0].walk=1"]) == 2
     err = capsys.readouterr().err.strip().splitlines()

@@ -155,7 +155,8 @@ def test_a_damaged_trajectory_gets_one_clear_line(exported, tmp_path, capsys):
         arrays = {k: data[k] for k in data.files if k != "phase"}
     cases = {"junk": "not a numpy .npz archive", "cut": "a damaged .npz archive",
              "missing": "no array phase; expected every array of docs/trajectory.md",
-             "single": "a single numpy array", "newer": "schema version"}
+             "single": "a single numpy array", "newer": "schema version",
+             "objects": "array phase holds Python objects"}
     for name, why in cases.items():
         run = tmp_path / name
         run.mkdir()
@@ -169,6 +170,8 @@ def test_a_damaged_trajectory_gets_one_clear_line(exported, tmp_path, capsys):
         elif name == "single":
             with path.open("wb") as fh:
                 np.save(fh, np.zeros(3))
+        elif name == "objects":
+            np.savez(path, **arrays, phase=np.array([{}], dtype=object))
         else:
             np.savez(path, **{**arrays, "phase": 0, "schema_version": SCHEMA_VERSION + 1})
         assert main(["plot", str(run)]) == 1

@@ -256,18 +256,34 @@ def test_mukade_paper_writes_every_figure_and_table(tmp_path, llvm_variant, caps
 @pytest.mark.slow
 def test_a_shortened_paper_run_leaves_out_the_late_figures(tmp_path, llvm_variant, capsys):
     folder = tmp_path / "paper"
+    folder.mkdir()
+    (folder / ".mukade").mkdir()
+    (folder / "figure_4_2.png").write_bytes(b"from an earlier, full paper run")
     assert main(["paper", "--out", str(folder), "--quality", "draft",
                  "--set", "job.duration=6"]) == 0
     err = capsys.readouterr().err
     assert err.count("10 s is after the end of the run shortened by --set job.duration=6") == 3
+    assert "figure 4.2 (verification 1 at t = 10 s) is left out" in err
     assert (folder / "figure_4_1.png").is_file() and (folder / "figure_4_3.png").is_file()
     assert not (folder / "figure_4_2.png").exists() and not (folder / "figure_4_4.png").exists()
-    assert "t = 5 s" in (folder / "README.md").read_text()
+    index = (folder / "README.md").read_text()
+    assert "t = 5 s" in index and "t = 10 s" not in index
+    assert "the distance each covers in 6 s" in index
+    # each figure is the still at the thesis' time, whatever stills the run makes
+    assert main(["paper", "--out", str(folder), "--quality", "draft",
+                 "--set", "stills.times=[10]"]) == 0
+    assert (folder / "figure_4_2.png").is_file() and (folder / "figure_4_4.png").is_file()
+    assert not (folder / "figure_4_1.png").exists() and not (folder / "figure_4_3.png").exists()
+    assert "figure 4.2: verification 1, the models at t = 10 s" in \
+        (folder / "README.md").read_text()
 
 
 def test_a_paper_override_that_fits_no_job_writes_nothing(tmp_path, capsys):
     folder = tmp_path / "paper"
     for bad in ("job.durationx=1", "models[3].walk=0.5"):     # verification 3 has 3 models
         assert main(["paper", "--out", str(folder), "--set", bad]) == 2
-        assert "Traceback" not in capsys.readouterr().err
+        err = capsys.readouterr().err
+        assert "Traceback" not in err and bad.split("=")[0] in err
         assert not folder.exists()
+    # the second bad value is found in the last job, before the first job is rendered
+    assert "verification3.toml" in err

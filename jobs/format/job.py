@@ -189,6 +189,11 @@ def _read_sweep(raw, problems: Problems) -> Sweep | None:
     return sweep
 
 
+#: how far from a whole number of frames ``duration * fps`` may be (a duration written to a few
+#: decimals, such as 0.33333 s at 30 fps, is that number of frames)
+FRAME_TOLERANCE = 1e-3
+
+
 def _cross_checks(job: Job, problems: Problems) -> None:
     if job.job.frames > current("frames"):
         problems.add("job", f"duration {job.job.duration:g} s at {job.job.fps} fps is "
@@ -197,12 +202,12 @@ def _cross_checks(job: Job, problems: Problems) -> None:
     if job.job.frames < 1:
         problems.add("job.duration", f"{job.job.duration:g} s at {job.job.fps} fps is less than "
                      "one frame; expected at least 1 / fps seconds")
-    elif abs(job.job.duration * job.job.fps - job.job.frames) > 1e-6:
+    elif abs(job.job.duration * job.job.fps - job.job.frames) > FRAME_TOLERANCE:
         fps, frames = job.job.fps, job.job.duration * job.job.fps
-        below, above = math.floor(frames) / fps, math.ceil(frames) / fps
-        problems.add("job.duration", f"{job.job.duration:g} s at {fps} fps is {frames:.6g} "
-                     f"frames; expected a whole number of frames (e.g. {below:g} or "
-                     f"{above:g} s)")
+        near = [k / fps for k in (math.floor(frames), math.ceil(frames)) if k >= 1]
+        problems.add("job.duration", f"{job.job.duration:.10g} s at {fps} fps is "
+                     f"{frames:.10g} frames; expected a whole number of frames (e.g. "
+                     f"{' or '.join(f'{t:.10g}' for t in near)} s)")
     _work_check(job, problems)
     for i, t in enumerate(job.stills.times):
         if t > job.job.duration:

@@ -7,6 +7,7 @@ and what is expected.
 
 from __future__ import annotations
 
+import datetime
 import os
 import re
 import stat
@@ -89,11 +90,27 @@ def parse_value(text: str) -> Any:
         raise ValueError("nested too deeply; expected a value a few levels deep") from None
 
 
-def apply_overrides(raw: dict, overrides: Sequence[str]) -> tuple[list[str], dict[str, str]]:
+class Overrides(dict):
+    """{key path set by ``--set``: the value's text as given}; ``created``: the tables that
+    ``--set`` made because the job had no such table."""
+
+    def __init__(self):
+        super().__init__()
+        self.created: set[str] = set()
+
+    def caused(self, path: str) -> bool:
+        """Whether a problem at key ``path`` comes from a ``--set``: at or inside a key it set,
+        at a table it made, or at the array whose element it replaced."""
+        return (path in self.created
+                or any(_nested(path, q) or re.fullmatch(re.escape(path) + r"\[\d+\]", q)
+                       for q in self))
+
+
+def apply_overrides(raw: dict, overrides: Sequence[str]) -> tuple[list[str], Overrides]:
     """Apply ``key.path=value`` overrides to ``raw`` in place.
 
-    Returns (problems, {key path set: the value's text})."""
-    problems, paths = [], {}
+    Returns (problems, the key paths set with their texts)."""
+    problems, paths = [], Overrides()
     for item in overrides:
         key, sep, value = item.partition("=")
         tokens = parse_key_path(key.strip())
@@ -131,6 +148,8 @@ def apply_overrides(raw: dict, overrides: Sequence[str]) -> tuple[list[str], dic
                                     "that the job has")
                     ok = False
                     break
+                if token not in node:
+                    paths.created.add(here)
                 node = node.setdefault(token, {})
         if not ok:
             continue
@@ -151,16 +170,20 @@ def apply_overrides(raw: dict, overrides: Sequence[str]) -> tuple[list[str], dic
     return problems, paths
 
 
-def _as_text(raw: dict, problems, paths: dict[str, str]) -> bool:
-    """Where a ``--set`` value that TOML reads as a number, a date or a boolean (``job.name=123``)
-    is refused for not being a string, put in its text as given. Whether any was."""
+def _as_text(raw: dict, problems, paths: Overrides) -> bool:
+    """Where a ``--set`` value that TOML reads as a number, a date, a time or a boolean
+    (``job.name=123``) is refused for not being a string, put in its text as given. Whether
+    any was."""
     again = False
     for p in problems.items:
-        if p.path in paths and "is not a string" in p.message:
-            *above, last = parse_key_path(p.path)
-            node = raw
-            for token in above:
-                node = node[token]
+        if p.path not in paths or "is not a string" not in p.message:
+            continue
+        *above, last = parse_key_path(p.path)
+        node = raw
+        for token in above:
+            node = node[token]
+        scalar = isinstance(node[last], int | float | datetime.date | datetime.time)
+        if scalar and parse_value(paths[p.path]) == node[last]:   # not set again since
             node[last] = paths[p.path]
             again = True
     return again
@@ -331,8 +354,7 @@ def load_job(path: str | Path, overrides: Sequence[str] = (),
         ACTIVE_LIMITS.reset(token)
     lines = [f"{path}: {line}" for line in bad]
     for p in problems.items:
-        note = " (set with --set)" if any(_nested(p.path, q) or _nested(q, p.path)
-                                          for q in paths) else ""
+        note = " (set with --set)" if paths.caused(p.path) else ""
         lines.append(f"{path}: {p}{note}")
     if lines:
         raise bad_input(lines)

@@ -298,11 +298,14 @@ class Axis(Spec):
                 problems.add(join(path, "to"), f"{got['to']:g} is below from = "
                              f"{got['from']:g}; expected to >= from")
                 return INVALID
-            count = int(math.floor((got["to"] - got["from"]) / got["step"] + 1e-9)) + 1
+            steps = (got["to"] - got["from"]) / got["step"]
             most = int(limit(self.limit_name, self.most))
+            # (a step so small that the number of steps overflows is over any limit)
+            count = int(math.floor(steps + 1e-9)) + 1 if steps < 2.0 ** 53 else math.inf
             if count > most:
-                problems.add(path, f"{count} values is over the limit; expected at most "
-                             f"{most} (raise with --limit {self.limit_name}=N)")
+                many = "over 2^53" if count == math.inf else f"{count}"
+                problems.add(path, f"{many} values is over the limit; expected at "
+                             f"most {most} (raise with --limit {self.limit_name}=N)")
                 return INVALID
             return tuple(round(got["from"] + k * got["step"], 10) for k in range(count))
         if isinstance(value, list) and value:

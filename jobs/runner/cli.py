@@ -167,8 +167,10 @@ def _execute(args, pictures: bool) -> int:
         say(summary_table(result.metrics))
     made = result.pictures
     if made is not None:
-        per = (f", {made.timings['frames_s'] / made.rendered:.2f} s/frame" if made.rendered
-               else "")
+        # the loop's time per frame, where every frame was rendered now (kept frames are read
+        # back while the workers render others, so a resumed run has no such figure)
+        per = (f", {made.timings['frames_s'] / made.rendered:.2f} s/frame"
+               if made.rendered and not made.resumed else "")
         resumed = f", {made.resumed} kept from an earlier run" if made.resumed else ""
         say(f"rendered {made.rendered} frames{resumed} ({made.variant}, "
             f"{made.width}x{made.height}, {spp_text(made)}) in "

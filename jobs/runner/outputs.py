@@ -149,18 +149,19 @@ class OutputDir:
             inside(root, self.confine, "the output folder")
         why = system_folder(root)
         if why:
-            raise MukadeError(f"--out {root}: {why}; expected a folder of your own for the "
-                              "run (a new one, or an earlier run's)", BAD_INPUT)
+            raise MukadeError(f"the output folder {root}: {why}; expected a folder of your "
+                              "own for the run (a new one, or an earlier run's)", BAD_INPUT)
         if root.exists() and not root.is_dir():
-            raise MukadeError(f"--out {root}: is a file, not a folder; expected a folder for "
-                              "the run (a new one, or an earlier run's)", BAD_INPUT)
+            raise MukadeError(f"the output folder {root}: is a file, not a folder; expected "
+                              "a folder for the run (a new one, or an earlier run's)",
+                              BAD_INPUT)
         try:
             root.mkdir(parents=True, exist_ok=True)
         except NotADirectoryError:
             above = next(p for p in root.parents if p.exists())
-            raise MukadeError(f"--out {root}: {above} is a file, not a folder; expected a "
-                              "folder for the run (a new one, or an earlier run's)",
-                              BAD_INPUT) from None
+            raise MukadeError(f"the output folder {root}: {above} is a file, not a folder; "
+                              "expected a folder for the run (a new one, or an earlier "
+                              "run's)", BAD_INPUT) from None
         except OSError as exc:
             raise MukadeError(f"cannot create the output folder {root}: "
                               f"{exc.strerror or exc}") from None
@@ -178,7 +179,7 @@ class OutputDir:
             others = sorted(p.name for p in root.iterdir())
             if others:
                 shown = ", ".join(others[:3]) + (", ..." if len(others) > 3 else "")
-                raise MukadeError(f"--out {root}: the folder holds other files ({shown}) and "
+                raise MukadeError(f"the output folder {root} holds other files ({shown}) and "
                                   "is not a mukade run's folder; expected a new or empty "
                                   "folder, or an earlier run's (--allow-nonempty-out writes "
                                   "into it anyway)", BAD_INPUT)

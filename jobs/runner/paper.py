@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mukade import files
 from mukade.errors import cannot_read
 from mukade.jobs.format.loader import load_job, resolve_job_path
 from mukade.render import plots
@@ -32,6 +33,8 @@ STILLS_ONLY = ("render.frames=false", "video.enabled=false", "stills.contact_she
 MODEL = 1
 STILLS = {"verification1": ("4.1", "4.2"), "verification2": ("4.3", "4.4")}
 TABLES = {"verification1": "4.1", "verification2": "4.2", "verification3": "4.3"}
+#: the figures of the gait and the method, drawn from the trajectory (:func:`method_figures`)
+METHOD_FIGURES = ("2.2", "2.3", "2.4", "3.3", "3.4")
 
 
 def _name(number: str, ext: str) -> str:
@@ -72,9 +75,14 @@ def make_paper(folder: Path, overrides=(), options: RunOptions | None = None,
                           "reproduces": f"figure {number}: {what}"})
         for name, numbers in STILLS.items():
             run = results[name]
-            # the job's stills as run: a run shortened by --set leaves the late ones out
-            # (a warning says so), and their figures with them
-            for number, t in zip(numbers, jobs[name].stills.times):
+            # each figure is the still at its time in the thesis; one the run did not make
+            # (a run shortened by --set, other stills.times) is left out
+            own = load_job(resolve_job_path(f"paper/{name}"), warn=lambda line: None)
+            for number, t in zip(numbers, own.stills.times, strict=True):
+                if t not in jobs[name].stills.times:
+                    print(f"warning: figure {number} ({_run(name)} at t = {t:g} s) is left out: "
+                          f"the run made no still at {t:g} s", file=sys.stderr)
+                    continue
                 frame = int(round(t * jobs[name].job.fps))
                 still = run.out.path(f"stills/frame_{frame:05d}.png")
                 try:
@@ -95,11 +103,22 @@ def make_paper(folder: Path, overrides=(), options: RunOptions | None = None,
             out.write_text(table, f"# Table {number}\n\n{text}")
             index.append({"file": table, "also": None,
                           "reproduces": f"table {number}: the models of "
-                          f"{_run(name)} and the distance each covers in 10 s"})
+                          f"{_run(name)} and the distance each covers in "
+                          f"{jobs[name].job.duration:g} s"})
         out.write_text("README.md", index_markdown(index))
+        made = {e["file"] for e in index} | {e["also"] for e in index if e["also"]}
+        for stale in sorted(set(paper_files()) - made):     # left by an earlier, fuller paper
+            files.remove_file(out.path(stale))
     finally:
         out.release()
     return index
+
+
+def paper_files() -> list[str]:
+    """Every file a complete ``mukade paper`` writes beside its index."""
+    names = [_name(n, ext) for n in METHOD_FIGURES for ext in ("png", "svg")]
+    names += [_name(n, "png") for numbers in STILLS.values() for n in numbers]
+    return names + [f"table_{n.replace('.', '_')}.md" for n in TABLES.values()]
 
 
 def method_figures(traj, colour: str, label: str):

@@ -184,7 +184,9 @@ def redraw(run_dir: Path) -> list[str]:
                         "(mukade simulate or run writes one)")
     try:
         traj = Trajectory.load(path)
-    except (OSError, ValueError, KeyError) as exc:
+    except OSError as exc:
+        raise cannot_read(path, exc) from None          # the system's words, the path once
+    except ValueError as exc:
         raise cannot_read(path, str(exc)) from None
     overrides, title = (), ""
     manifest = run_dir / "manifest.json"
