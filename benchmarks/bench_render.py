@@ -16,7 +16,9 @@ Targets (2 cores, llvm_ad_rgb, all threads): preview adaptive at RMSE <= 0.005 i
 third of uniform's time; final adaptive at RMSE <= 0.0035 in at most 0.6 s; posing <= 2 ms;
 scene update <= 30 ms; no kernel compiles after the second frame; memory bounded: drjit's
 allocation cache keeps one set of buffers per padded size of the refined list, so memory rises
-over the first frames and then levels off (less than 5 % growth over the second half).
+over the first frames and then levels off. The heap moves by 10 % or so from frame to frame
+(whole images are allocated and freed), so the check is on the peaks: the last third's is at
+most 5 % above the middle third's, which a leak of a few hundred kB a frame would break.
 
     python benchmarks/bench_render.py [--frames 60] [--repeats 5] [--criteria]
                                       [--variant llvm_ad_rgb] [--reference-spp 1024]
@@ -102,15 +104,16 @@ def stages(job, traj, variant, n_frames) -> dict:
         print(f"  {key:<10} {statistics.median(values) * 1e3:8.1f} ms"
               f"   (max {max(values) * 1e3:.1f})")
     print(f"  kernels compiled after the second frame: {compiled_late}")
-    half = len(memory) // 2
-    print(f"  resident memory: {memory[2]:.0f} MB at frame 3, {memory[half]:.0f} MB at frame "
-          f"{half + 1}, {memory[-1]:.0f} MB at the end, "
-          f"peak {max(memory):.0f} MB")
+    third = len(memory) // 3
+    middle, last = max(memory[third:2 * third]), max(memory[2 * third:])
+    print(f"  resident memory: {memory[2]:.0f} MB at frame 3; peak {max(memory[:third]):.0f} MB "
+          f"over the first third of the frames, {middle:.0f} MB over the middle third, "
+          f"{last:.0f} MB over the last")
     return {"pose <= 2 ms": statistics.median(times["pose"]) <= 0.002,
             "update <= 30 ms": statistics.median(times["update"]) <= 0.030,
             "no compiles after frame 2": compiled_late == 0,
-            "memory levels off (< 5% growth over the second half)":
-                max(memory[half:]) <= 1.05 * memory[half]}
+            "memory levels off (last third's peak <= 1.05 x the middle third's)":
+                last <= 1.05 * middle}
 
 
 def timed(render, repeats: int) -> float:
