@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import io
 import math
+import textwrap
 from collections.abc import Sequence
 
 import numpy as np
@@ -32,6 +33,15 @@ STYLE = {
 }
 _FORMATS = ("png", "svg")
 
+
+def _title(ax, text: str) -> None:
+    """A plot's title, wrapped to the width of its axes (a sweep's title with its varied
+    settings is longer than a line)."""
+    fig = ax.get_figure()
+    inches = fig.get_figwidth() * ax.get_position().width
+    size = ax.title.get_fontsize()                # points; a character is about half as wide
+    chars = max(20, int(inches * 72 / (0.5 * size)))
+    ax.set_title(textwrap.fill(text, chars))
 
 def _mpl():
     try:
@@ -99,7 +109,7 @@ def distance_plot(time: np.ndarray, distance: np.ndarray, speed: np.ndarray,
         top.legend(ncols=min(4, len(labels)), loc="upper left")
         top.set_xlim(time[0], time[-1])
         if title:
-            top.set_title(title)
+            _title(top, title)
     return fig
 
 
@@ -272,7 +282,7 @@ def bodies_plot(bodies: np.ndarray, forwards: np.ndarray, feet: np.ndarray,
         ax.set_ylabel("y, travel (m)")
         ax.legend(loc="lower right")
         if title:
-            ax.set_title(title)
+            _title(ax, title)
     return fig
 
 
@@ -339,7 +349,7 @@ def heatmap_plot(x: np.ndarray, y: np.ndarray, values: np.ndarray, *, x_label: s
         ax.set_ylim(y.min() - _half(y), y.max() + _half(y))
         ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncols=3)
         if title:
-            ax.set_title(title)
+            _title(ax, title)
     return fig
 
 
@@ -420,5 +430,5 @@ def line_plot(x: np.ndarray, ys: Sequence[np.ndarray], series: Sequence[str], *,
         if len(series) > 1:
             ax.legend()
         if title:
-            ax.set_title(title)
+            _title(ax, title)
     return fig

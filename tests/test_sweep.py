@@ -139,3 +139,35 @@ def test_a_sweep_with_fk_legs(tmp_path):
     moving = [r for r in rows if r["walk"] or r["undulation"]]
     assert all(r["mean_stance_slip_m"] > 0.01 for r in moving)
     assert all(r["spacing_ratio_min"] > 0.95 for r in rows)
+
+
+def test_a_sweep_of_named_settings_and_its_plots(tmp_path, capsys):
+    out = tmp_path / "out"
+    text = SWEEP.replace("[0.0, 0.5, 1.0]", "[0.0, 0.5]") + \
+        '[sweep.vary.gait]\nlegs = ["ik", "fk"]\n'
+    path = write(tmp_path, text)
+    labels = [m.label for m in load_job(path).sweep_models()]
+    assert labels[0] == "w0 u0 legs=ik" and labels[-1] == "w1 u0.5 legs=fk"
+    assert main(["simulate", str(path), "--out", str(out), "--export-animation"]) == 0
+    captured = capsys.readouterr()
+    assert "fastest mix: walk" in captured.out and "gait.legs = " in captured.out
+    # an export a sweep cannot make is said, not silently dropped
+    assert "warning: a sweep exports animation only for its best mixes" in captured.err
+    assert not (out / "animation.glb").exists()
+    assert {r["gait.legs"] for r in read_rows(out / "sweep.csv")} == {"ik", "fk"}
+    # verification 2's models are marked on the lines only where the undulations reach
+    from mukade.jobs.runner.sweep import sweep_figures
+    job = load_job(path)
+    rows = read_rows(out / "sweep.csv")
+    (_, figs), _ = sweep_figures(job, rows, job.sweep.variations(), 10)
+    ax = figs["lines"].axes[0]
+    marked = {name.strip() for t in ax.texts for name in t.get_text().split(",")}
+    assert marked == {"2A", "2C"}                            # 2B, 2D are at 0.66 and 0.65
+    assert "gait.legs = ik" in ax.get_title() and "\n" in ax.get_title()   # wrapped
+
+
+def test_an_empty_variation_is_refused_clearly(tmp_path):
+    with pytest.raises(MukadeError) as info:
+        load_job(write(tmp_path, SWEEP + "[sweep.vary.gait]\ncycle_speed = []\n"))
+    assert "sweep.vary.gait.cycle_speed: an empty array; expected the values to try" in \
+        "\n".join(info.value.lines)

@@ -14,7 +14,7 @@ from typing import Any
 from mukade.sim.fk import swing_problem
 from mukade.sim.model import IKSettings, ModelSpec
 
-from .schema import Problems, join, keys_of, read_section, show, unknown_keys
+from .schema import Problems, join, keys_of, read_section, setting_text, show, unknown_keys
 from .spec import (
     BYTES_PER_SEGMENT_SAMPLE,
     IK,
@@ -83,7 +83,8 @@ class Job:
                     gait = replace(gait, **{key: value})
                 else:
                     body = replace(body, **{key: value})
-            suffix = "".join(f" {p.split('.')[1]}={v:g}" for p, v in variation.items())
+            suffix = "".join(f" {p.split('.')[1]}={setting_text(v)}"
+                             for p, v in variation.items())
             for w, u in self.sweep.mixes():
                 out.append(ModelEntry(label=f"w{w:g} u{u:g}{suffix}", walk=w, undulation=u,
                                       gait=gait, body=body))

@@ -55,6 +55,14 @@ class Problems:
         return len(self.items)
 
 
+def setting_text(value: Any) -> str:
+    """A setting's value in a label or a caption: a number as ``:g`` writes it (0.5, 3), any
+    other value (a name such as 'fk') as it is."""
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        return f"{value:g}"
+    return str(value)
+
+
 def show(value: Any) -> str:
     """A bad value as the user wrote it, with its TOML type where that helps."""
     if isinstance(value, bool):
@@ -385,8 +393,9 @@ class Vary(Spec):
                                  f"[{table}] keys")
                     continue
                 if not isinstance(values, list) or not values:
-                    problems.add(at, f"{show(values)} is not an array; expected the values to "
-                                 "try, e.g. [1.0, 2.0]")
+                    what = ("an empty array" if isinstance(values, list)
+                            else f"{show(values)} is not an array")
+                    problems.add(at, f"{what}; expected the values to try, e.g. [1.0, 2.0]")
                     continue
                 kind: Spec = known[key].metadata["spec"]
                 good = [kind.read_into(v, at, problems) for v in values]

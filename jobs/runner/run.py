@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import TextIO
 
 from mukade.jobs.format.job import Job
+from mukade.jobs.format.schema import setting_text
 from mukade.sim.metrics import run_metrics
 from mukade.sim.simulate import sample_times, simulate
 from mukade.sim.trajectory import Trajectory
@@ -205,6 +206,13 @@ class _Run:
         timings = {"simulate_s": summary["simulate_s"]}
         result = RunResult(out=out, trajectory=None, metrics={"sweep": summary},
                            timings=timings)
+        asked = [name for name, on in (("animation", job.export.animation),
+                                       (f"{job.export.meshes} meshes",
+                                        job.export.meshes != "none")) if on]
+        if asked and not (pictures and job.sweep.best):
+            print(f"warning: a sweep exports {' and '.join(asked)} only for its best mixes, "
+                  "which `mukade run` renders into best/ (with sweep.best > 0); this run "
+                  "exports none", file=sys.stderr)
         if pictures and job.sweep.best:
             sub = execute(best_job(job, entries, table), out.root / "best",
                           command=self.command, overrides=self.overrides, pictures=True,
@@ -247,7 +255,7 @@ class _Run:
 
 def sweep_summary(summary: dict) -> str:
     best = summary["best"]
-    extra = "".join(f", {k} = {v:g}" for k, v in best.items()
+    extra = "".join(f", {k} = {setting_text(v)}" for k, v in best.items()
                     if k not in ("walk", "undulation") and "." in k)
     rate = summary.get("simulations_per_s")
     return (f"{summary['combinations']} simulations on {summary['workers']} worker(s) in "

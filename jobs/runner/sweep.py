@@ -15,6 +15,7 @@ from dataclasses import replace
 import numpy as np
 
 from mukade.jobs.format.job import Job
+from mukade.jobs.format.schema import setting_text
 from mukade.jobs.format.spec import SWEEP_CHUNK
 from mukade.sim.metrics import run_metrics
 from mukade.sim.simulate import sample_times, simulate
@@ -142,7 +143,7 @@ def sweep_figures(job: Job, table: list[dict], variations: list[dict], per: int)
     for v, variation in enumerate(variations):
         part = table[v * per:(v + 1) * per]
         top = max(part, key=lambda r: r["distance_m"])
-        caption = ", ".join(f"{p} = {x:g}" for p, x in variation.items())
+        caption = ", ".join(f"{p} = {setting_text(x)}" for p, x in variation.items())
         title = (f"distance after {job.job.duration:g} s{legs}"
                  + (f" ({caption})" if caption else ""))
         walks, unds, grid = sweep_grid(part)
@@ -154,8 +155,11 @@ def sweep_figures(job: Job, table: list[dict], variations: list[dict], per: int)
         present = [w for w in LINE_WALKS if np.isclose(walks, w).any()]
         if present and len(unds) > 1:
             ys = [grid[:, int(np.argmin(np.abs(walks - w)))] for w in present]
+            # verification 2's models where the curve has them (np.interp would put one
+            # beyond the swept undulations at the nearest end's distance)
             points = [(label, u, float(np.interp(u, unds, ys[0])))
-                      for label, w, u in PAPER_POINTS["verification 2"]]
+                      for label, w, u in PAPER_POINTS["verification 2"]
+                      if unds.min() - 1e-9 <= u <= unds.max() + 1e-9]
             figs["lines"] = plots.line_plot(
                 unds, ys, [f"walk {w:g}" for w in present], x_label="undulation",
                 y_label="distance (m)", marks=points,
