@@ -94,19 +94,26 @@ def _panels(count: int, per_row: int, height: float) -> tuple[float, float]:
 
 
 def distance_plot(time: np.ndarray, distance: np.ndarray, speed: np.ndarray,
-                  labels: Sequence[str], colours: Sequence[str], title: str = ""):
+                  labels: Sequence[str], colours: Sequence[str], title: str = "",
+                  dashed: Sequence[bool] | None = None):
     """Distance travelled (M, F) and speed (M, F) against time (F,): two panels, one line per
-    model in its lane's colour."""
+    model in its lane's colour, dashed where ``dashed`` says (FK legs beside IK ones)."""
+    dashed = [False] * len(labels) if dashed is None else dashed
     with _style():
         fig = figure(COLUMN, 3.4)
         top, bottom = fig.subplots(2, 1, sharex=True)
-        for d, v, label, colour in zip(distance, speed, labels, colours, strict=True):
-            top.plot(time, d, color=colour, label=label, gid=f"distance:{label}")
-            bottom.plot(time, v, color=colour, label=label, gid=f"speed:{label}")
+        for d, v, label, colour, dash in zip(distance, speed, labels, colours, dashed,
+                                             strict=True):
+            style = "--" if dash else "-"
+            top.plot(time, d, style, color=colour, label=label, gid=f"distance:{label}")
+            bottom.plot(time, v, style, color=colour, label=label, gid=f"speed:{label}")
         top.set_ylabel("distance travelled (m)")
         bottom.set_ylabel("speed (m/s)")
         bottom.set_xlabel("time (s)")
-        top.legend(ncols=min(4, len(labels)), loc="upper left")
+        if len(labels) > 8:                  # below the panels, clear of the lines
+            fig.legend(*top.get_legend_handles_labels(), loc="outside lower center", ncols=4)
+        else:
+            top.legend(ncols=min(4, len(labels)), loc="upper left")
         top.set_xlim(time[0], time[-1])
         if title:
             _title(top, title)

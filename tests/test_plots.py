@@ -216,6 +216,20 @@ def test_the_biology_table(four):
     assert "Where the model differs from the animal:" in text
 
 
+@pytest.mark.parametrize("per_cycle, verdict", [
+    ([0.27, 0.519, 0.504, 0.519], "none within its range (some faster, some slower)"),
+    ([0.40, 0.50], "within its range for 1 of the 2 models"),
+    ([0.38, 0.44], "within its range."), ([0.5, 0.6], "faster than the animal"),
+    ([0.1, 0.2], "slower than the animal")])
+def test_the_distance_per_cycle_is_judged_against_the_animals_range(per_cycle, verdict):
+    from mukade.jobs.runner.biology import differences
+    nan = float("nan")
+    rows = [dict(body_lengths_per_cycle=b, leg_waves=nan, body_waves=nan, duty_factor=0.5,
+                 body_aspect=9.0, leg_wave_direction="head to tail", lateral_amplitude_m=1.0,
+                 bend_max_deg=3.0) for b in per_cycle]
+    assert differences(rows)[0].endswith(verdict if verdict.endswith(".") else verdict + ".")
+
+
 def test_mukade_plot_draws_the_same_files_again(four, tmp_path, capsys):
     out, _, _ = four
     before = {p.name: p.read_bytes() for p in (out / "plots").iterdir()}
@@ -233,8 +247,13 @@ def test_fk_runs_are_plotted_too(tiny_job, tmp_path):
     out = tmp_path / "out"
     assert main(["simulate", str(tiny_job("models[1].gait.legs=fk", "plots.enabled=true")),
                  "--out", str(out)]) == 0
-    metrics = run_metrics(Trajectory.load(out / "trajectory.npz"))
+    traj = Trajectory.load(out / "trajectory.npz")
+    metrics = run_metrics(traj)
     assert [r["legs"] for r in metrics["models"]] == ["ik", "fk"]
+    # beside IK legs, FK legs are drawn dashed, so that a legend in one colour tells them apart
+    ax = figures(traj, hex_colours(traj.models))["distance"].axes[0]
+    styles = {line.get_gid(): line.get_linestyle() for line in ax.get_lines()}
+    assert styles == {"distance:A": "-", "distance:D": "--"}
     assert len(list((out / "plots").glob("*.svg"))) == 6
 
 

@@ -23,6 +23,9 @@ SOURCES = {
                "centipede switches it with speed and terrain"),
 }
 
+#: distance per gait cycle of the running animal (chong2020): mean and spread, body lengths
+ANIMAL_BLC = (0.41, 0.05)
+
 #: rows of the table: (metric key, what, unit, the animal's figure, source)
 ROWS = (
     ("body_lengths_per_cycle", "distance per gait cycle", "body lengths",
@@ -80,11 +83,20 @@ def differences(rows: list[dict]) -> list[str]:
     """Plain sentences on where the models' gaits depart from the animal's figures."""
     out = []
     blc = [r["body_lengths_per_cycle"] for r in rows]
+    low, high = ANIMAL_BLC[0] - ANIMAL_BLC[1], ANIMAL_BLC[0] + ANIMAL_BLC[1]
+    inside = sum(1 for b in blc if low <= b <= high)
+    if inside == len(blc):
+        verdict = "within its range"
+    elif inside:
+        verdict = f"within its range for {inside} of the {len(blc)} models"
+    elif min(blc) > high:
+        verdict = "faster than the animal"
+    elif max(blc) < low:
+        verdict = "slower than the animal"
+    else:
+        verdict = "none within its range (some faster, some slower)"
     out.append(f"Distance per cycle: {min(blc):.2f} to {max(blc):.2f} body lengths, against "
-               "0.41 ± 0.05 for the running animal; "
-               + ("faster than the animal" if min(blc) > 0.46 else
-                  "within its range for some models" if max(blc) >= 0.36 else
-                  "slower than the animal") + ".")
+               f"{ANIMAL_BLC[0]:.2f} ± {ANIMAL_BLC[1]:.2f} for the running animal; {verdict}.")
     legs = [r["leg_waves"] for r in rows if not _nan(r["leg_waves"])]
     bodies = [r["body_waves"] for r in rows if not _nan(r["body_waves"])]
     if legs:

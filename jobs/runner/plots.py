@@ -15,7 +15,7 @@ import numpy as np
 from mukade.errors import MukadeError, bad_input, cannot_read
 from mukade.render import plots
 from mukade.scene.style import model_colour, srgb8_of
-from mukade.sim.metrics import headings, touchdowns
+from mukade.sim.metrics import controller, headings, touchdowns
 from mukade.sim.trajectory import Trajectory
 
 from .outputs import OutputDir
@@ -54,7 +54,10 @@ def figures(traj: Trajectory, colours: list[str], title: str = "") -> dict:
     head_y = traj.body_position[:, :, 0, 1]
     distance = head_y - head_y[:, :1]
     speed = np.gradient(distance, time, axis=1) if traj.samples > 1 else np.zeros_like(distance)
-    out["distance"] = plots.distance_plot(time, distance, speed, labels, colours, title)
+    legs = [controller(traj, m) for m in range(M)]
+    dashed = [kind == "fk" for kind in legs] if len(set(legs)) > 1 else None
+    out["distance"] = plots.distance_plot(time, distance, speed, labels, colours, title,
+                                          dashed)
 
     frames = _sampled(traj)
     n_max = traj.foot_stance.shape[2]
