@@ -35,20 +35,24 @@ def stance_slip(traj: Trajectory, m: int, contacts=None) -> float:
     return float(np.max(np.linalg.norm(pos - pos[first][inverse.reshape(-1)], axis=-1)))
 
 
-def slip_paths(traj: Trajectory, m: int, contacts=None) -> np.ndarray:
+def slip_paths(traj: Trajectory, m: int, contacts=None) -> tuple[np.ndarray, np.ndarray]:
     """(C,) the distance each contact's foot slides while it is down (metres): the length of
-    its path over the contact's samples (0 for a foot that holds)."""
+    its path over the contact's samples (0 for a foot that holds); and (C,) bool, whether the
+    contact is a whole stance (not already down at the first sample, nor still down at the
+    last: the run cuts those short)."""
     f, seg, side, ids, pos, key = contacts or _contacts(traj, m)
     if len(f) == 0:
-        return np.zeros(0)
+        return np.zeros(0), np.zeros(0, bool)
     order = np.lexsort((f, key))                     # by contact, then in time
-    key, pos = key[order], pos[order]
+    key, pos, f = key[order], pos[order], f[order]
     step = np.linalg.norm(np.diff(pos, axis=0), axis=-1)
     same = key[1:] == key[:-1]
-    uniq, inverse = np.unique(key, return_inverse=True)
+    uniq, first, inverse = np.unique(key, return_index=True, return_inverse=True)
     path = np.zeros(len(uniq))
     np.add.at(path, inverse[1:][same], step[same])
-    return path
+    last = np.append(first[1:], len(key)) - 1           # sorted by contact: runs of samples
+    whole = (f[first] > 0) & (f[last] < traj.samples - 1)
+    return path, whole
 
 
 def touchdowns(traj: Trajectory, m: int) -> tuple[np.ndarray, np.ndarray]:
@@ -246,7 +250,7 @@ def model_metrics(traj: Trajectory, m: int) -> dict:
     residual = traj.ik_residual[m, :, :n]
     legs = controller(traj, m)
     contacts = _contacts(traj, m)
-    paths = slip_paths(traj, m, contacts)
+    paths, whole = slip_paths(traj, m, contacts)
     steps = footfalls(traj, m)
     falls = footfall_errors(traj, m, steps)
     waves = wave_metrics(traj, m)
@@ -269,7 +273,7 @@ def model_metrics(traj: Trajectory, m: int) -> dict:
         "bend_max_deg": bend_max,
         "lateral_amplitude_m": float(np.ptp(head[:, 0]) / 2.0),
         "max_stance_slip_m": stance_slip(traj, m, contacts),
-        "mean_stance_slip_m": float(paths.mean()) if len(paths) else 0.0,
+        "mean_stance_slip_m": float(paths[whole].mean()) if whole.any() else 0.0,
         "total_slip_m": float(paths.sum()),
         "foothold_error_m": foothold_error(traj, m, contacts),
         "footfall_error_mean_m": float(falls.mean()) if len(falls) else math.nan,

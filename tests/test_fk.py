@@ -117,7 +117,9 @@ def slips_by_hand(traj, m):
                     f += 1
                 track = pos[start:f, i, side]
                 biggest = max(biggest, float(np.linalg.norm(track - track[0], axis=-1).max()))
-                paths.append(float(np.linalg.norm(np.diff(track, axis=0), axis=-1).sum()))
+                whole = start > 0 and f < traj.samples          # not cut short by the run
+                paths.append((float(np.linalg.norm(np.diff(track, axis=0), axis=-1).sum()),
+                              whole))
     return biggest, paths
 
 
@@ -127,8 +129,11 @@ def test_slip_metrics_match_a_recomputation_from_the_feet(run):
         biggest, paths = slips_by_hand(run, m)
         assert row["legs"] == "fk"
         assert row["max_stance_slip_m"] == pytest.approx(biggest, abs=1e-12)
-        assert row["total_slip_m"] == pytest.approx(sum(paths), rel=1e-12, abs=1e-12)
-        assert row["mean_stance_slip_m"] == pytest.approx(np.mean(paths), rel=1e-12, abs=1e-12)
+        assert row["total_slip_m"] == pytest.approx(sum(p for p, _ in paths), rel=1e-12,
+                                                    abs=1e-12)
+        whole = [p for p, complete in paths if complete]
+        assert len(whole) < len(paths)                  # the run cuts some stances short
+        assert row["mean_stance_slip_m"] == pytest.approx(np.mean(whole), rel=1e-12, abs=1e-12)
     moving = [row for row in metrics if row["walk"] or row["undulation"]]
     assert all(row["total_slip_m"] > 1.0 for row in moving)        # FK feet do slip
     still = [row for row in metrics if not (row["walk"] or row["undulation"])][0]
