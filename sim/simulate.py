@@ -143,13 +143,15 @@ def _merge(models: Sequence[ModelSpec], times: np.ndarray) -> dict[str, np.ndarr
     batch, FK models in batches of one segment count and cycle speed, each into its own rows."""
     M, F = len(models), len(times)
     n = max(spec.dims.segments for spec in models)
-    out = {"body_position": np.full((M, F, n, 3), np.nan),
-           "body_forward": np.full((M, F, n, 3), np.nan), "phase": np.full((M, F, n), np.nan),
-           "foot_stance": np.zeros((M, F, n, 2), bool),
-           "foothold_id": np.full((M, F, n, 2), -1, np.int64),
-           "foot_position": np.full((M, F, n, 2, 3), np.nan),
-           "joint_angles": np.full((M, F, n, 2, 3), np.nan),
-           "ik_residual": np.full((M, F, n, 2), np.nan)}
+    # every row is written whole unless a model has fewer segments: then the rest is padding
+    padded = any(spec.dims.segments < n for spec in models)
+    make = (lambda shape, fill=np.nan, dtype=np.float64: np.full(shape, fill, dtype)) \
+        if padded else (lambda shape, fill=None, dtype=np.float64: np.empty(shape, dtype))
+    out = {"body_position": make((M, F, n, 3)), "body_forward": make((M, F, n, 3)),
+           "phase": make((M, F, n)), "foot_stance": np.zeros((M, F, n, 2), bool),
+           "foothold_id": make((M, F, n, 2), -1, np.int64),
+           "foot_position": make((M, F, n, 2, 3)), "joint_angles": make((M, F, n, 2, 3)),
+           "ik_residual": np.full((M, F, n, 2), np.nan)}          # FK rows have none
     holds: list[np.ndarray | None] = [None] * M
     ik = [i for i, spec in enumerate(models) if spec.gait.legs == "ik"]
     if ik:
