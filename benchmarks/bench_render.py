@@ -18,7 +18,8 @@ scene update <= 30 ms; no kernel compiles after the second frame; memory bounded
 allocation cache keeps one set of buffers per padded size of the refined list, so memory rises
 over the first frames and then levels off. The heap moves by 10 % or so from frame to frame
 (whole images are allocated and freed), so the check is on the peaks: the last third's is at
-most 5 % above the middle third's, which a leak of a few hundred kB a frame would break.
+most 5 % above the middle third's. Over the default 60 frames that catches a steady leak of
+about 0.6 MB a frame or more (5 % of some 250 MB over the 20 frames between the thirds).
 
     python benchmarks/bench_render.py [--frames 60] [--repeats 5] [--criteria]
                                       [--variant llvm_ad_rgb] [--reference-spp 1024]
@@ -196,13 +197,17 @@ def criteria(job, traj, variant, repeats, reference_spp) -> None:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--frames", type=int, default=60)
+    parser.add_argument("--frames", type=int, default=60,
+                        help="frames of the stages part (at least 9: the memory check compares "
+                        "thirds)")
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--variant", default="auto")
     parser.add_argument("--reference-spp", type=int, default=1024)
     parser.add_argument("--criteria", action="store_true",
                         help="also measure the refinement criteria one at a time")
     args = parser.parse_args()
+    if args.frames < 9:
+        parser.error(f"--frames {args.frames}: expected at least 9")
 
     job = load_job(resolve_job_path("paper/verification1"))
     variant = backend.choose_variant(args.variant, warn=print)

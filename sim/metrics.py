@@ -273,7 +273,7 @@ def model_metrics(traj: Trajectory, m: int) -> dict:
         "bend_max_deg": bend_max,
         "lateral_amplitude_m": float(np.ptp(head[:, 0]) / 2.0),
         "max_stance_slip_m": stance_slip(traj, m, contacts),
-        "mean_stance_slip_m": float(paths[whole].mean()) if whole.any() else 0.0,
+        "mean_stance_slip_m": float(paths[whole].mean()) if whole.any() else math.nan,
         "total_slip_m": float(paths.sum()),
         "foothold_error_m": foothold_error(traj, m, contacts),
         "footfall_error_mean_m": float(falls.mean()) if len(falls) else math.nan,

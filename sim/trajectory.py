@@ -111,7 +111,10 @@ class Trajectory:
             for name in data.files:
                 try:
                     arrays[name] = data[name]
-                except ValueError:    # an array of Python objects (pickled)
+                except ValueError as exc:
+                    if "pickle" not in str(exc):          # numpy's words for object arrays
+                        raise ValueError(f"a damaged .npz archive (array {name}: {exc}); "
+                                         f"{expected}") from None
                     raise ValueError(f"array {name} holds Python objects; {expected}") from None
                 except (zipfile.BadZipFile, EOFError, OSError) as exc:
                     raise ValueError(f"a damaged .npz archive (array {name}: {exc}); "

@@ -107,6 +107,20 @@ def test_set_values_read_as_the_job_means_them(tiny_job, capsys):
     assert main(["validate", "paper/sweep", "--set", "sweep.walk=[]"]) == 2
     assert "sweep.walk: an empty array; expected an array of at least one number" in \
         capsys.readouterr().err
+    assert main(["validate", job, "--set", "job.name=nan"]) == 0             # NaN as a name too
+    # a problem is marked as --set's where the --set caused it, and only there
+    assert main(["validate", job, "--set", "job.duration=3600", "--set", "job.fps=120"]) == 2
+    assert "432000 frames, over the limit" in (err := capsys.readouterr().err) and \
+        "(set with --set)" in err
+    assert main(["validate", job, "--set", "job.title=x", "--limit", "frames=5"]) == 2
+    assert "(set with --set)" not in capsys.readouterr().err
+    assert main(["validate", job, "--set", "sweep.walk=[0, 1]"]) == 2
+    assert "sweep.undulation: required key is missing" in (err := capsys.readouterr().err) and \
+        "(set with --set)" in err
+    # a refused --set leaves nothing half-made behind
+    assert main(["validate", job, "--set", "newt.x[0].y=1"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "there is no newt.x[0]" in err[0]
     # a job that is invalid anyway says so, without warnings about its stills first
     assert main(["validate", "paper/verification1", "--set", "job.duration=0.01"]) == 2
     assert "warning" not in capsys.readouterr().err

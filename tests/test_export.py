@@ -156,7 +156,8 @@ def test_a_damaged_trajectory_gets_one_clear_line(exported, tmp_path, capsys):
     cases = {"junk": "not a numpy .npz archive", "cut": "a damaged .npz archive",
              "missing": "no array phase; expected every array of docs/trajectory.md",
              "single": "a single numpy array", "newer": "schema version",
-             "objects": "array phase holds Python objects"}
+             "objects": "array phase holds Python objects",
+             "header": "a damaged .npz archive (array phase: "}
     for name, why in cases.items():
         run = tmp_path / name
         run.mkdir()
@@ -172,6 +173,11 @@ def test_a_damaged_trajectory_gets_one_clear_line(exported, tmp_path, capsys):
                 np.save(fh, np.zeros(3))
         elif name == "objects":
             np.savez(path, **arrays, phase=np.array([{}], dtype=object))
+        elif name == "header":                         # a zip whose array has a bad header
+            import zipfile
+            with zipfile.ZipFile(path, "w") as archive:
+                archive.writestr("phase.npy", b"\x93NUMPY\x01\x00\x10\x00{garbage}      \n"
+                                 + b"x" * 10)
         else:
             np.savez(path, **{**arrays, "phase": 0, "schema_version": SCHEMA_VERSION + 1})
         assert main(["plot", str(run)]) == 1

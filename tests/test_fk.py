@@ -123,6 +123,12 @@ def slips_by_hand(traj, m):
     return biggest, paths
 
 
+def test_a_run_shorter_than_a_stance_has_no_mean_slide():
+    spec = ModelSpec("A", 1.0, 0.0, gait=GaitSettings(legs="fk"), dims=Dimensions(segments=5))
+    row = run_metrics(simulate([spec], sample_times(0.2, 10), 10))["models"][0]
+    assert row["total_slip_m"] > 0.1 and math.isnan(row["mean_stance_slip_m"])
+
+
 def test_slip_metrics_match_a_recomputation_from_the_feet(run):
     metrics = run_metrics(run)["models"]
     for m, row in enumerate(metrics):

@@ -217,10 +217,11 @@ def test_the_biology_table(four):
 
 
 @pytest.mark.parametrize("per_cycle, verdict", [
-    ([0.27, 0.519, 0.504, 0.519], "none within its range (some faster, some slower)"),
+    ([0.27, 0.519, 0.504, 0.519], "none within its range (some farther, some shorter)"),
     ([0.40, 0.50], "within its range for 1 of the 2 models"),
-    ([0.38, 0.44], "within its range."), ([0.5, 0.6], "faster than the animal"),
-    ([0.1, 0.2], "slower than the animal")])
+    ([0.38, 0.4649], "within its range."),                   # 0.4649 reads 0.46: inside
+    ([0.5, 0.6], "farther per cycle than the animal"),
+    ([0.1, 0.2], "shorter per cycle than the animal")])
 def test_the_distance_per_cycle_is_judged_against_the_animals_range(per_cycle, verdict):
     from mukade.jobs.runner.biology import differences
     nan = float("nan")
@@ -278,13 +279,18 @@ def test_a_shortened_paper_run_leaves_out_the_late_figures(tmp_path, llvm_varian
     folder.mkdir()
     (folder / ".mukade").mkdir()
     (folder / "figure_4_2.png").write_bytes(b"from an earlier, full paper run")
+    (folder / "figure_4_4.png").write_bytes(b"the user's own, not in the earlier index")
+    (folder / "README.md").write_text("# The thesis' figures and tables, reproduced by mukade\n"
+                                      "| `figure_4_2.png` | figure 4.2 |\n")
     assert main(["paper", "--out", str(folder), "--quality", "draft",
                  "--set", "job.duration=6"]) == 0
     err = capsys.readouterr().err
     assert err.count("10 s is after the end of the run shortened by --set job.duration=6") == 3
     assert "figure 4.2 (verification 1 at t = 10 s) is left out" in err
     assert (folder / "figure_4_1.png").is_file() and (folder / "figure_4_3.png").is_file()
-    assert not (folder / "figure_4_2.png").exists() and not (folder / "figure_4_4.png").exists()
+    assert not (folder / "figure_4_2.png").exists()
+    assert (folder / "figure_4_4.png").read_bytes().startswith(b"the user's own")
+    (folder / "figure_4_4.png").unlink()
     index = (folder / "README.md").read_text()
     assert "t = 5 s" in index and "t = 10 s" not in index
     assert "the distance each covers in 6 s" in index

@@ -163,7 +163,14 @@ def test_a_sweep_of_named_settings_and_its_plots(tmp_path, capsys):
     ax = figs["lines"].axes[0]
     marked = {name.strip() for t in ax.texts for name in t.get_text().split(",")}
     assert marked == {"2A", "2C"}                            # 2B, 2D are at 0.66 and 0.65
-    assert "gait.legs = ik" in ax.get_title() and "\n" in ax.get_title()   # wrapped
+    assert "IK legs" in ax.get_title() and "gait.legs" not in ax.get_title()
+    (_, fk_figs), = sweep_figures(job, rows[10:], job.sweep.variations()[1:], 10)
+    title = fk_figs["heatmap"].axes[0].get_title()
+    assert "FK legs (dry friction)" in title and "IK" not in title
+    from mukade.render import plots
+    long = plots.line_plot(np.arange(3.0), [np.arange(3.0)], ["a"], x_label="x", y_label="y",
+                           title="a title much longer than one line of its plot " * 3)
+    assert long.axes[0].get_title().count("\n") >= 2                     # wrapped
 
 
 def test_an_empty_variation_is_refused_clearly(tmp_path):

@@ -98,16 +98,19 @@ class Overrides(dict):
         super().__init__()
         self.created: set[str] = set()
 
-    def caused(self, path: str) -> bool:
-        """Whether a problem at key ``path`` comes from a ``--set``: at or inside a key it set,
-        at a table it made, or at the array whose element it replaced."""
-        return (path in self.created
-                or any(_nested(path, q) or re.fullmatch(re.escape(path) + r"\[\d+\]", q)
-                       for q in self))
+    def caused(self, path: str, message: str = "") -> bool:
+        """Whether a problem at key ``path`` (saying ``message``) comes from a ``--set``: at or
+        inside a key it set or a table it made, at the array whose element it replaced, or at
+        a table holding a key it set that the message names (``job``: "duration 3600 s at 120
+        fps is ... frames", after --set job.duration=3600)."""
+        words = set(re.findall(r"[a-z_]+", message))
+        return any(_nested(path, c) for c in self.created) or any(
+            _nested(path, q) or re.fullmatch(re.escape(path) + r"\[\d+\]", q)
+            or (_nested(q, path) and q.rsplit(".", 1)[-1] in words) for q in self)
 
 
 def apply_overrides(raw: dict, overrides: Sequence[str]) -> tuple[list[str], Overrides]:
-    """Apply ``key.path=value`` overrides to ``raw`` in place.
+    """Apply ``key.path=value`` overrides to ``raw`` in place (a refused one changes nothing).
 
     Returns (problems, the key paths set with their texts)."""
     problems, paths = [], Overrides()
@@ -118,56 +121,54 @@ def apply_overrides(raw: dict, overrides: Sequence[str]) -> tuple[list[str], Ove
             problems.append(f"--set {item!r}: expected key.path=value, e.g. job.duration=2 or "
                             "models[0].walk=0.5")
             continue
-        node: Any = raw
-        ok = True
-        for depth, token in enumerate(tokens[:-1]):
-            here = show_path(tokens[:depth + 1])
-            nxt = tokens[depth + 1]
-            if isinstance(token, int):
-                if not isinstance(node, list):
-                    problems.append(f"--set {item!r}: {show_path(tokens[:depth])} is not an "
-                                    "array; expected an index only after an array of tables "
-                                    "(models[N].key)")
-                    ok = False
-                    break
-                if token >= len(node):
-                    problems.append(f"--set {item!r}: there is no {here} (the job has "
-                                    f"{len(node)}); expected an index below {len(node)}")
-                    ok = False
-                    break
-                node = node[token]
-            else:
-                if not isinstance(node, dict):
-                    problems.append(f"--set {item!r}: {show_path(tokens[:depth])} is not a "
-                                    "table")
-                    ok = False
-                    break
-                if token not in node and isinstance(nxt, int):
-                    problems.append(f"--set {item!r}: there is no {here}{show_path([nxt])} "
-                                    f"(the job has no {here}); expected an index into an array "
-                                    "that the job has")
-                    ok = False
-                    break
-                if token not in node:
-                    paths.created.add(here)
-                node = node.setdefault(token, {})
-        if not ok:
+        made: list[tuple[dict, str, str]] = []     # tables made on the way: parent, key, path
+        why = _walk_and_put(raw, tokens, value.strip(), made)
+        if why:
+            problems.append(why if why.startswith("--set ") else f"--set {item!r}: {why}")
+            for parent, token, _ in reversed(made):
+                parent.pop(token, None)
             continue
-        last = tokens[-1]
-        if isinstance(last, int):
-            if not isinstance(node, list) or last >= len(node):
-                problems.append(f"--set {item!r}: there is no {show_path(tokens)}")
-                continue
-        elif not isinstance(node, dict):
-            problems.append(f"--set {item!r}: {show_path(tokens[:-1])} is not a table")
-            continue
-        try:
-            node[last] = parse_value(value.strip())
-        except ValueError as exc:
-            problems.append(f"--set {show_path(tokens)}: {exc}")
-            continue
+        paths.created.update(path for _, _, path in made)
         paths[show_path(tokens)] = value.strip()
     return problems, paths
+
+
+def _walk_and_put(raw: dict, tokens: list, value: str, made: list) -> str | None:
+    """Set ``raw`` at ``tokens`` to the parsed ``value``, making the tables on the way (listed
+    in ``made``); the reason if it cannot be set."""
+    node: Any = raw
+    for depth, token in enumerate(tokens[:-1]):
+        here = show_path(tokens[:depth + 1])
+        nxt = tokens[depth + 1]
+        if isinstance(token, int):
+            if not isinstance(node, list):
+                return (f"{show_path(tokens[:depth])} is not an array; expected an index only "
+                        "after an array of tables (models[N].key)")
+            if token >= len(node):
+                return (f"there is no {here} (the job has {len(node)}); expected an index below "
+                        f"{len(node)}")
+            node = node[token]
+            continue
+        if not isinstance(node, dict):
+            return f"{show_path(tokens[:depth])} is not a table"
+        if token not in node:
+            if isinstance(nxt, int):
+                return (f"there is no {here}{show_path([nxt])} (the job has no {here}); "
+                        "expected an index into an array that the job has")
+            node[token] = {}
+            made.append((node, token, here))
+        node = node[token]
+    last = tokens[-1]
+    if isinstance(last, int):
+        if not isinstance(node, list) or last >= len(node):
+            return f"there is no {show_path(tokens)}"
+    elif not isinstance(node, dict):
+        return f"{show_path(tokens[:-1])} is not a table"
+    try:
+        node[last] = parse_value(value)
+    except ValueError as exc:
+        return f"--set {show_path(tokens)}: {exc}"
+    return None
 
 
 def _as_text(raw: dict, problems, paths: Overrides) -> bool:
@@ -183,7 +184,7 @@ def _as_text(raw: dict, problems, paths: Overrides) -> bool:
         for token in above:
             node = node[token]
         scalar = isinstance(node[last], int | float | datetime.date | datetime.time)
-        if scalar and parse_value(paths[p.path]) == node[last]:   # not set again since
+        if scalar and repr(parse_value(paths[p.path])) == repr(node[last]):   # not set again
             node[last] = paths[p.path]
             again = True
     return again
@@ -354,7 +355,7 @@ def load_job(path: str | Path, overrides: Sequence[str] = (),
         ACTIVE_LIMITS.reset(token)
     lines = [f"{path}: {line}" for line in bad]
     for p in problems.items:
-        note = " (set with --set)" if paths.caused(p.path) else ""
+        note = " (set with --set)" if paths.caused(p.path, p.message) else ""
         lines.append(f"{path}: {p}{note}")
     if lines:
         raise bad_input(lines)

@@ -82,19 +82,20 @@ def biology_markdown(metrics: dict, title: str) -> str:
 def differences(rows: list[dict]) -> list[str]:
     """Plain sentences on where the models' gaits depart from the animal's figures."""
     out = []
-    blc = [r["body_lengths_per_cycle"] for r in rows]
-    low, high = ANIMAL_BLC[0] - ANIMAL_BLC[1], ANIMAL_BLC[0] + ANIMAL_BLC[1]
+    blc = [round(r["body_lengths_per_cycle"], 2) for r in rows]       # as the sentence says
+    low, high = (round(ANIMAL_BLC[0] - ANIMAL_BLC[1], 2),       # 0.36 and 0.46, not 0.4599...
+                 round(ANIMAL_BLC[0] + ANIMAL_BLC[1], 2))
     inside = sum(1 for b in blc if low <= b <= high)
     if inside == len(blc):
         verdict = "within its range"
     elif inside:
         verdict = f"within its range for {inside} of the {len(blc)} models"
     elif min(blc) > high:
-        verdict = "faster than the animal"
+        verdict = "farther per cycle than the animal"
     elif max(blc) < low:
-        verdict = "slower than the animal"
+        verdict = "shorter per cycle than the animal"
     else:
-        verdict = "none within its range (some faster, some slower)"
+        verdict = "none within its range (some farther, some shorter)"
     out.append(f"Distance per cycle: {min(blc):.2f} to {max(blc):.2f} body lengths, against "
                f"{ANIMAL_BLC[0]:.2f} ± {ANIMAL_BLC[1]:.2f} for the running animal; {verdict}.")
     legs = [r["leg_waves"] for r in rows if not _nan(r["leg_waves"])]

@@ -9,6 +9,7 @@ go into ``runs/`` (resumable like any run: a second ``mukade paper`` renders not
 
 from __future__ import annotations
 
+import re
 import sys
 from pathlib import Path
 
@@ -105,10 +106,13 @@ def make_paper(folder: Path, overrides=(), options: RunOptions | None = None,
                           "reproduces": f"table {number}: the models of "
                           f"{_run(name)} and the distance each covers in "
                           f"{jobs[name].job.duration:g} s"})
-        out.write_text("README.md", index_markdown(index))
+        # what an earlier, fuller `mukade paper` wrote here and this one did not: removed, so
+        # that the folder holds what its index lists (only files that index listed)
         made = {e["file"] for e in index} | {e["also"] for e in index if e["also"]}
-        for stale in sorted(set(paper_files()) - made):     # left by an earlier, fuller paper
-            files.remove_file(out.path(stale))
+        stale = (set(paper_files()) & listed_in_index(out.path("README.md"))) - made
+        out.write_text("README.md", index_markdown(index))
+        for name in sorted(stale):
+            files.remove_file(out.path(name))
     finally:
         out.release()
     return index
@@ -173,6 +177,17 @@ def method_figures(traj, colour: str, label: str):
         "footholds of the head seen from above"),
         "the footholds over time seen from above: the current foothold j_t, the previous j_t-1 "
         "and the next j_t+1, mirror images across the axis X")
+
+
+def listed_in_index(path: Path) -> set[str]:
+    """The files an index that ``mukade paper`` wrote lists (none if there is no such index)."""
+    try:
+        text = path.read_text(encoding="utf-8") if path.is_file() else ""
+    except (OSError, UnicodeDecodeError):
+        return set()
+    if not text.startswith("# The thesis' figures and tables, reproduced by mukade"):
+        return set()
+    return set(re.findall(r"`([a-z0-9_]+\.(?:png|svg|md))`", text))
 
 
 def index_markdown(index: list[dict]) -> str:

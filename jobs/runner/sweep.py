@@ -136,14 +136,20 @@ def sweep_figures(job: Job, table: list[dict], variations: list[dict], per: int)
     # imported here, not at the top: the sweep's worker processes import this module and
     # need only the simulator
     from mukade.render import plots
-    legs = "" if job.gait.legs == "ik" else f", FK legs ({job.gait.friction} friction)"
     marks = [(label, group, w, u) for group, points in PAPER_POINTS.items()
              for label, w, u in points]
     out = []
     for v, variation in enumerate(variations):
         part = table[v * per:(v + 1) * per]
         top = max(part, key=lambda r: r["distance_m"])
-        caption = ", ".join(f"{p} = {setting_text(x)}" for p, x in variation.items())
+        # the legs of this variation (a sweep may vary them), then the other varied settings
+        kind = variation.get("gait.legs", job.gait.legs)
+        friction = variation.get("gait.friction", job.gait.friction)
+        legs = (f", FK legs ({friction} friction)" if kind == "fk"
+                else ", IK legs" if "gait.legs" in variation else "")
+        said = {"gait.legs", "gait.friction"} if kind == "fk" else {"gait.legs"}
+        caption = ", ".join(f"{p} = {setting_text(x)}" for p, x in variation.items()
+                            if p not in said)
         title = (f"distance after {job.job.duration:g} s{legs}"
                  + (f" ({caption})" if caption else ""))
         walks, unds, grid = sweep_grid(part)
