@@ -34,6 +34,23 @@ STYLE = {
 _FORMATS = ("png", "svg")
 
 
+def _wrapped(fig, text: str, chars: int, size: float) -> str:
+    """``text`` wrapped to lines of ``chars``; the figure grows by the lines added (at
+    ``size`` points), so that the plots keep their size."""
+    lines = textwrap.fill(text, chars)
+    extra = lines.count("\n")
+    if extra:
+        fig.set_figheight(fig.get_figheight() + extra * 1.25 * size / 72)
+    return lines
+
+
+def _suptitle(fig, text: str) -> None:
+    """A figure's title, wrapped to the figure's width."""
+    title = fig.suptitle(text)
+    chars = max(20, int(fig.get_figwidth() * 72 / (0.5 * title.get_fontsize())))
+    title.set_text(_wrapped(fig, text, chars, title.get_fontsize()))
+
+
 def _title(ax, text: str) -> None:
     """A plot's title, wrapped to the width of its axes (a sweep's title with its varied
     settings is longer than a line)."""
@@ -41,7 +58,7 @@ def _title(ax, text: str) -> None:
     inches = fig.get_figwidth() * ax.get_position().width
     size = ax.title.get_fontsize()                # points; a character is about half as wide
     chars = max(20, int(inches * 72 / (0.5 * size)))
-    ax.set_title(textwrap.fill(text, chars))
+    ax.set_title(_wrapped(fig, text, chars, size))
 
 def _mpl():
     try:
@@ -149,7 +166,7 @@ def footfall_plot(time: np.ndarray, stance: np.ndarray, row_labels: Sequence[str
             ax.set_xlabel("time (s)")
         axes[0].set_ylabel("leg (head first)")
         if title:
-            fig.suptitle(title)
+            _suptitle(fig, title)
     return fig
 
 
@@ -182,7 +199,7 @@ def phase_plot(time: np.ndarray, P: np.ndarray, stance: np.ndarray,
         handles, names = axes[0].get_legend_handles_labels()
         fig.legend(handles, names, loc="outside lower center", ncols=K + 1)
         if title:
-            fig.suptitle(title)
+            _suptitle(fig, title)
     return fig
 
 
@@ -210,7 +227,7 @@ def foot_height_plot(time: np.ndarray, height: np.ndarray, segment_labels: Seque
         handles, names = axes[0, 0].get_legend_handles_labels()
         fig.legend(handles, names, loc="outside lower center", ncols=2)
         if title:
-            fig.suptitle(title)
+            _suptitle(fig, title)
     return fig
 
 
@@ -257,7 +274,7 @@ def footholds_plot(paths: np.ndarray, footholds: Sequence[np.ndarray], marks: np
         fig.legend(handles, names, loc="outside lower center",
                    ncols=len(names) if M > 1 else 3)
         if title:
-            fig.suptitle(title)
+            _suptitle(fig, title)
     return fig
 
 
@@ -319,7 +336,7 @@ def body_wave_plot(time: np.ndarray, heading_deg: np.ndarray, onsets: Sequence[n
         axes[0].set_ylabel("segment (head at the top)")
         fig.colorbar(image, ax=axes, label="heading (degrees)", shrink=0.8)
         if title:
-            fig.suptitle(title)
+            _suptitle(fig, title)
     return fig
 
 

@@ -171,6 +171,9 @@ def test_a_sweep_of_named_settings_and_its_plots(tmp_path, capsys):
     long = plots.line_plot(np.arange(3.0), [np.arange(3.0)], ["a"], x_label="x", y_label="y",
                            title="a title much longer than one line of its plot " * 3)
     assert long.axes[0].get_title().count("\n") >= 2                     # wrapped
+    short = plots.line_plot(np.arange(3.0), [np.arange(3.0)], ["a"], x_label="x",
+                            y_label="y", title="short")
+    assert long.get_figheight() > short.get_figheight()         # and the plot keeps its size
 
 
 def test_an_empty_variation_is_refused_clearly(tmp_path):
