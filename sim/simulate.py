@@ -191,13 +191,17 @@ def _put_fk(out: dict, holds: list, i: int, w: int, m: fk.FKModel) -> None:
 
 
 def simulate(models: Sequence[ModelSpec], times: np.ndarray, fps: float) -> Trajectory:
-    """Simulate every model at ``times`` (seconds, starting at 0) and stack the results.
+    """Simulate every model at ``times`` (seconds, starting at 0, at least one; see
+    :func:`sample_times`) and stack the results.
 
     Models with fewer segments than the largest are padded (NaN, False, -1); so is the foothold
     table, to the longest one.
     """
     if not models:
         raise ValueError("simulate needs at least one model")
+    if np.ndim(times) != 1 or len(times) == 0:
+        raise ValueError(f"times of shape {np.shape(times)}; expected a 1-D array of at least "
+                         "one sample time (sample_times(duration, fps) gives them)")
     for spec in models:
         if spec.gait.legs not in LEG_CONTROLLERS:
             raise ValueError(f"model {spec.label!r}: legs {spec.gait.legs!r}; expected one of "

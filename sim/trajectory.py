@@ -29,13 +29,15 @@ class Trajectory:
     labels : (M,) str; walk, undulation : (M,) the thesis' weights; cycle_speed : (M,) C;
     lane_x : (M,) lane centre.
     body_position : (M, F, N, 3) segment centres; body_forward : (M, F, N, 3) unit direction.
-    phase : (M, F, N) head phase angle each segment re-lives (its P is sin(phase)).
+    phase : (M, F, N) each segment's phase angle, its P is sin(phase) (IK: the head's, which
+    each segment re-lives; FK: the segment's own, theta - i * lag).
     foot_position : (M, F, N, 2, 3) foot tips reached by the legs.
     foot_stance : (M, F, N, 2) bool, foot on the ground.
     foothold_id : (M, F, N, 2) index into ``footholds`` of the stance foot's foothold, -1 in swing.
-    footholds : (M, K, 3) every foothold the head chose that some segment stands on in the run.
+    footholds : (M, K, 3) every foothold some segment stands on in the run (IK: those the head
+    chose; FK: each contact's own).
     joint_angles : (M, F, N, 2, 3) L0, L1, L2 (conventions in docs/trajectory.md).
-    ik_residual : (M, F, N, 2) distance from foot tip to its target.
+    ik_residual : (M, F, N, 2) distance from foot tip to its IK target (NaN for FK legs).
     dims : per-model dimensions, {name: (M,)} for ``DIMENSION_KEYS``.
     """
 

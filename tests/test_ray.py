@@ -48,3 +48,21 @@ def test_a_sweep_runs_on_ray(tmp_path, local_ray, data_dir):
     rows = (remote / "sweep.csv").read_text().splitlines()
     assert len(rows) == 1 + 15                            # 5 walk x 3 undulation weights
     assert (remote / "sweep.csv").read_bytes() == (local / "sweep.csv").read_bytes()
+
+
+def test_more_workers_than_the_cluster_has_cpus_do_not_hang(tiny_job, tmp_path, local_ray,
+                                                            llvm_variant, capsys):
+    out = tmp_path / "ray"
+    assert main(["run", str(tiny_job(*SMALL)), "--out", str(out), "--executor", "ray",
+                 "--workers", "5", "-q"]) == 0
+    assert "warning: --workers 5: the Ray cluster has 2 CPU(s); using 2 actor(s)" in \
+        capsys.readouterr().err
+    assert len(list((out / "frames").glob("*.png"))) == 20
+
+
+def test_a_malformed_ray_address_is_bad_input(tiny_job, tmp_path, capsys):
+    for address in ("nocolon", "127.0.0.1:99999", "host:"):
+        assert main(["run", str(tiny_job(*SMALL)), "--out", str(tmp_path / "x"),
+                     "--executor", "ray", "--address", address]) == 2
+        assert "not host:port with a port in 1..65535" in capsys.readouterr().err
+        assert not (tmp_path / "x").exists()

@@ -90,7 +90,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--check", action="store_true",
                         help="change nothing; exit with status 1 if the file is out of date")
     args = parser.parse_args(argv)
-    text = args.path.read_text(encoding="utf-8")
+    try:
+        text = args.path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        print(f"{args.path}: cannot be read ({getattr(exc, 'strerror', None) or exc}); "
+              "expected the markdown file (docs/jobs.md)", file=sys.stderr)
+        return 2
     try:
         new = update(text)
     except ValueError as exc:

@@ -38,7 +38,7 @@ from mukade.jobs.format.loader import (
 )
 from mukade.jobs.format.spec import LIMITS, QUALITY, VARIANT_CHOICES
 
-from .executors import EXECUTORS, RunOptions
+from .executors import EXECUTORS, RunOptions, check_address
 from .run import OUTPUT_ROOT, default_output, execute, summary_table, sweep_summary
 
 #: exit status when standard output was closed early (``mukade list | head -3``): the shell's
@@ -253,6 +253,7 @@ def _run_options(args) -> RunOptions:
     if args.address and args.executor != "ray":
         raise bad_input(f"--address {args.address}: a Ray cluster's address, but the executor "
                         f"is {args.executor}; expected --executor ray with it")
+    check_address(args.address)
     return RunOptions(executor=args.executor, workers=args.workers, address=args.address,
                       force=getattr(args, "force", False))
 

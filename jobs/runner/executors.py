@@ -20,11 +20,13 @@ result depends only on the item (frames: one seed each, one render thread per wo
 from __future__ import annotations
 
 import contextlib
+import logging
 import math
 import multiprocessing
 import os
 import signal
 import socket
+import sys
 import threading
 import time
 from collections import deque
@@ -33,7 +35,7 @@ from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 
-from mukade.errors import MukadeError
+from mukade.errors import MukadeError, bad_input
 
 EXECUTORS = ("local", "ray")
 
@@ -269,10 +271,20 @@ def _reachable(address: str, timeout: float = 5.0) -> str | None:
     try:
         with socket.create_connection((host or "127.0.0.1", int(port)), timeout=timeout):
             return None
-    except ValueError:
-        return f"{address!r} is not host:port"
     except OSError as exc:
         return exc.strerror or str(exc)
+
+
+def check_address(address: str | None) -> None:
+    """A bad-input MukadeError if ``address`` is not a Ray address one could join: host:port
+    (a port in 1..65535), ``auto``, ``local`` or ``ray://...``."""
+    if address is None or address in ("auto", "local") or address.startswith("ray://"):
+        return
+    host, sep, port = address.rpartition(":")
+    if not sep or not port.isdigit() or not 1 <= int(port) <= 65535:
+        raise bad_input(f"--address {address}: not host:port with a port in 1..65535; "
+                        "expected the address of a Ray head node, e.g. 10.0.0.5:6379 (or "
+                        "auto)")
 
 
 def connect_ray(address: str | None = None) -> bool:
@@ -281,13 +293,15 @@ def connect_ray(address: str | None = None) -> bool:
     ray = _ray()
     if ray.is_initialized():
         return False
+    check_address(address)
     if address is not None:
         why = _reachable(address)
         if why:
             raise MukadeError(f"cannot connect to Ray at {address}: {why}; expected the "
                               "address of a running head node (ray start --head)")
     try:
-        ray.init(address=address, include_dashboard=False, log_to_driver=False)
+        ray.init(address=address, include_dashboard=False, log_to_driver=False,
+                 logging_level=logging.WARNING)            # mukade says what it does itself
     except Exception as exc:
         raise MukadeError(f"cannot connect to Ray at {address or 'a new local instance'}: "
                           f"{exc}") from None
@@ -356,6 +370,16 @@ def run_ray(worker_type, setup, chunks, workers: int, address: str | None = None
     ray = _ray()
     actor = ray.remote(num_cpus=1, max_restarts=2, max_task_retries=2)(_Actor)
     setup_ref = ray.put(setup)
+    # an actor that Ray has no CPU for never starts, and the chunks dealt to it would wait
+    # for ever: no more actors than the cluster has CPUs
+    cpus = int(ray.cluster_resources().get("CPU", 0))
+    if cpus < 1:
+        raise MukadeError("the Ray cluster has no CPUs for mukade's actors; expected a "
+                          "cluster with at least one worker CPU")
+    if workers > cpus:
+        print(f"warning: --workers {workers}: the Ray cluster has {cpus} CPU(s); using "
+              f"{cpus} actor(s)", file=sys.stderr)
+        workers = cpus
     actors = [actor.remote() for _ in range(max(1, workers))]
     alive = list(range(len(actors)))
     turn = iter(range(1 << 62))

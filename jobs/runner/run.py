@@ -62,7 +62,10 @@ def execute(job: Job, out_dir: Path, *, command: list[str] | None = None,
     """
     log = sys.stderr if log is None else log
     options = options or RunOptions()
-    with executors.session(options):               # Ray is joined before any file is opened
+    # Ray is joined before any file is opened, by a run that has work for it (frames or a
+    # sweep; one simulation runs here)
+    uses_executor = pictures or job.sweep is not None
+    with executors.session(options if uses_executor else RunOptions()):
         out = OutputDir(out_dir, confine=confine, allow_foreign=allow_foreign)
         out.prepare()
         out.begin_run()
