@@ -34,10 +34,10 @@ STYLE = {
 _FORMATS = ("png", "svg")
 
 
-def _wrapped(fig, text: str, chars: int, size: float) -> str:
-    """``text`` wrapped to lines of ``chars``; the figure grows by the lines added (at
-    ``size`` points), so that the plots keep their size."""
-    lines = textwrap.fill(text, chars)
+def _wrapped(fig, text: str, inches: float, size: float) -> str:
+    """``text`` at ``size`` points wrapped to ``inches`` (a character is about half as wide as
+    it is high); the figure grows by the lines added, so that the plots keep their size."""
+    lines = textwrap.fill(text, max(20, int(inches * 72 / (0.5 * size))))
     extra = lines.count("\n")
     if extra:
         fig.set_figheight(fig.get_figheight() + extra * 1.25 * size / 72)
@@ -47,8 +47,7 @@ def _wrapped(fig, text: str, chars: int, size: float) -> str:
 def _suptitle(fig, text: str) -> None:
     """A figure's title, wrapped to the figure's width."""
     title = fig.suptitle(text)
-    chars = max(20, int(fig.get_figwidth() * 72 / (0.5 * title.get_fontsize())))
-    title.set_text(_wrapped(fig, text, chars, title.get_fontsize()))
+    title.set_text(_wrapped(fig, text, fig.get_figwidth(), title.get_fontsize()))
 
 
 def _title(ax, text: str) -> None:
@@ -56,9 +55,8 @@ def _title(ax, text: str) -> None:
     settings is longer than a line)."""
     fig = ax.get_figure()
     inches = fig.get_figwidth() * ax.get_position().width
-    size = ax.title.get_fontsize()                # points; a character is about half as wide
-    chars = max(20, int(inches * 72 / (0.5 * size)))
-    ax.set_title(_wrapped(fig, text, chars, size))
+    ax.set_title(_wrapped(fig, text, inches, ax.title.get_fontsize()))
+
 
 def _mpl():
     try:

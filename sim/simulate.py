@@ -107,6 +107,15 @@ def _kinematics(models: Sequence[ModelSpec], times: np.ndarray) -> dict[str, np.
                 footholds=footholds)
 
 
+def _blank_arrays(padded: bool):
+    """``make(shape, fill=nan, dtype=float64)`` for arrays whose rows are all written whole:
+    filled with the padding ``fill`` only where some model has fewer segments (``padded``),
+    else left unset (filling them first would cost a pass over every array)."""
+    if padded:
+        return lambda shape, fill=np.nan, dtype=np.float64: np.full(shape, fill, dtype)
+    return lambda shape, fill=None, dtype=np.float64: np.empty(shape, dtype)
+
+
 def _solve_legs(specs: Sequence[ModelSpec], kin: dict[str, np.ndarray]) -> dict:
     """Solve the legs of every model from the stacked kinematics, one batch per distinct leg
     build (models with the same dimensions and IK settings share a batch)."""
@@ -114,8 +123,7 @@ def _solve_legs(specs: Sequence[ModelSpec], kin: dict[str, np.ndarray]) -> dict:
     groups: dict = {}
     for i, spec in enumerate(specs):
         groups.setdefault((spec.dims, spec.ik), []).append(i)
-    padded = any(spec.dims.segments < n for spec in specs)
-    make = (lambda shape: np.full(shape, np.nan)) if padded else np.empty
+    make = _blank_arrays(any(spec.dims.segments < n for spec in specs))
     out = {"foot_position": make((m, f, n, 2, 3)), "joint_angles": make((m, f, n, 2, 3)),
            "ik_residual": make((m, f, n, 2))}
     for (dims, ik), members in groups.items():
@@ -143,10 +151,7 @@ def _merge(models: Sequence[ModelSpec], times: np.ndarray) -> dict[str, np.ndarr
     batch, FK models in batches of one segment count and cycle speed, each into its own rows."""
     M, F = len(models), len(times)
     n = max(spec.dims.segments for spec in models)
-    # every row is written whole unless a model has fewer segments: then the rest is padding
-    padded = any(spec.dims.segments < n for spec in models)
-    make = (lambda shape, fill=np.nan, dtype=np.float64: np.full(shape, fill, dtype)) \
-        if padded else (lambda shape, fill=None, dtype=np.float64: np.empty(shape, dtype))
+    make = _blank_arrays(any(spec.dims.segments < n for spec in models))
     out = {"body_position": make((M, F, n, 3)), "body_forward": make((M, F, n, 3)),
            "phase": make((M, F, n)), "foot_stance": np.zeros((M, F, n, 2), bool),
            "foothold_id": make((M, F, n, 2), -1, np.int64),

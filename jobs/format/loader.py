@@ -121,10 +121,15 @@ def apply_overrides(raw: dict, overrides: Sequence[str]) -> tuple[list[str], Ove
             problems.append(f"--set {item!r}: expected key.path=value, e.g. job.duration=2 or "
                             "models[0].walk=0.5")
             continue
+        try:
+            parsed = parse_value(value.strip())
+        except ValueError as exc:
+            problems.append(f"--set {show_path(tokens)}: {exc}")
+            continue
         made: list[tuple[dict, str, str]] = []     # tables made on the way: parent, key, path
-        why = _walk_and_put(raw, tokens, value.strip(), made)
+        why = _walk_and_put(raw, tokens, parsed, made)
         if why:
-            problems.append(why if why.startswith("--set ") else f"--set {item!r}: {why}")
+            problems.append(f"--set {item!r}: {why}")
             for parent, token, _ in reversed(made):
                 parent.pop(token, None)
             continue
@@ -133,9 +138,9 @@ def apply_overrides(raw: dict, overrides: Sequence[str]) -> tuple[list[str], Ove
     return problems, paths
 
 
-def _walk_and_put(raw: dict, tokens: list, value: str, made: list) -> str | None:
-    """Set ``raw`` at ``tokens`` to the parsed ``value``, making the tables on the way (listed
-    in ``made``); the reason if it cannot be set."""
+def _walk_and_put(raw: dict, tokens: list, value: Any, made: list) -> str | None:
+    """Set ``raw`` at ``tokens`` to ``value``, making the tables on the way (listed in
+    ``made``); the reason if it cannot be set."""
     node: Any = raw
     for depth, token in enumerate(tokens[:-1]):
         here = show_path(tokens[:depth + 1])
@@ -164,10 +169,7 @@ def _walk_and_put(raw: dict, tokens: list, value: str, made: list) -> str | None
             return f"there is no {show_path(tokens)}"
     elif not isinstance(node, dict):
         return f"{show_path(tokens[:-1])} is not a table"
-    try:
-        node[last] = parse_value(value)
-    except ValueError as exc:
-        return f"--set {show_path(tokens)}: {exc}"
+    node[last] = value
     return None
 
 
@@ -298,9 +300,9 @@ def _nested(inner: str, outer: str) -> bool:
 
 
 def _touches(paths: Sequence[str], key: str) -> bool:
-    """Whether one of the override ``paths`` sets ``key`` (or a table that holds it)."""
-    return any(key == q or key.startswith(q + ".") or q.startswith(key + ".")
-               or q.startswith(key + "[") for q in paths)
+    """Whether one of the override ``paths`` sets ``key``, a table that holds it, or a key
+    within it."""
+    return any(_nested(key, q) or _nested(q, key) for q in paths)
 
 
 def _drop_late_stills(raw: dict, paths: Sequence[str], warn, source: str) -> None:

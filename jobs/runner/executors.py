@@ -263,9 +263,14 @@ def _ray():
     return ray
 
 
+def _by_name(address: str) -> bool:
+    """An address Ray resolves itself (``auto``, ``local``, ``ray://...``), not host:port."""
+    return address in ("auto", "local") or address.startswith("ray://")
+
+
 def _reachable(address: str, timeout: float = 5.0) -> str | None:
     """Why a Ray head at host:port cannot be reached, or None if it answers."""
-    if address in ("auto", "local") or address.startswith("ray://"):
+    if _by_name(address):
         return None
     host, _, port = address.rpartition(":")
     try:
@@ -278,7 +283,7 @@ def _reachable(address: str, timeout: float = 5.0) -> str | None:
 def check_address(address: str | None) -> None:
     """A bad-input MukadeError if ``address`` is not a Ray address one could join: host:port
     (a port in 1..65535), ``auto``, ``local`` or ``ray://...``."""
-    if address is None or address in ("auto", "local") or address.startswith("ray://"):
+    if address is None or _by_name(address):
         return
     host, sep, port = address.rpartition(":")
     if not sep or not port.isdigit() or not 1 <= int(port) <= 65535:

@@ -22,6 +22,7 @@ from mukade.render import plots
 
 from .executors import RunOptions
 from .outputs import OutputDir
+from .pictures import frame_name, still_frame
 from .plots import head_contacts, hex_colours
 from .run import execute
 
@@ -57,6 +58,8 @@ def make_paper(folder: Path, overrides=(), options: RunOptions | None = None,
     # every job is read and checked before anything is written or rendered
     jobs = {name: load_job(resolve_job_path(f"paper/{name}"),
                            list(STILLS_ONLY) + list(overrides)) for name, _ in RUNS}
+    # the times of the thesis' figures: the paper jobs' own stills
+    thesis = {name: load_job(resolve_job_path(f"paper/{name}")).stills.times for name in STILLS}
     out = OutputDir(folder, allow_foreign=allow_foreign)     # locked first: this command's
     out.prepare()
     try:
@@ -78,14 +81,12 @@ def make_paper(folder: Path, overrides=(), options: RunOptions | None = None,
             run = results[name]
             # each figure is the still at its time in the thesis; one the run did not make
             # (a run shortened by --set, other stills.times) is left out
-            own = load_job(resolve_job_path(f"paper/{name}"), warn=lambda line: None)
-            for number, t in zip(numbers, own.stills.times, strict=True):
+            for number, t in zip(numbers, thesis[name], strict=True):
                 if t not in jobs[name].stills.times:
                     print(f"warning: figure {number} ({_run(name)} at t = {t:g} s) is left out: "
                           f"the run made no still at {t:g} s", file=sys.stderr)
                     continue
-                frame = int(round(t * jobs[name].job.fps))
-                still = run.out.path(f"stills/frame_{frame:05d}.png")
+                still = run.out.path(f"stills/{frame_name(still_frame(t, jobs[name].job.fps))}")
                 try:
                     out.write_bytes(_name(number, "png"), still.read_bytes())
                 except OSError as exc:

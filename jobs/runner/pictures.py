@@ -41,6 +41,11 @@ def frame_name(f: int, ext: str = "png") -> str:
     return f"frame_{f:05d}.{ext}"
 
 
+def still_frame(t: float, fps: int) -> int:
+    """The frame of the still at ``t`` seconds (``stills/frame_NNNNN.png``)."""
+    return int(round(t * fps))
+
+
 def job_scene(job: Job, traj: Trajectory, width: int, height: int) -> Scene:
     """The scene of a job's pictures: the job's colours, lanes and camera settings."""
     cam = job.camera
@@ -240,7 +245,7 @@ def render_pictures(job: Job, traj: Trajectory, out: OutputDir, variant: str | N
     timings = defaultdict(float)
     clock = time.perf_counter()
     n_frames = job.job.frames
-    still_frames = {int(round(t * job.job.fps)): t for t in job.stills.times}
+    still_frames = {still_frame(t, job.job.fps): t for t in job.stills.times}
     sheet = []
     if job.stills.contact_sheet:
         count = min(job.stills.contact_sheet, n_frames)

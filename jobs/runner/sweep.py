@@ -165,7 +165,7 @@ def sweep_figures(job: Job, table: list[dict], variations: list[dict], per: int)
             # beyond the swept undulations at the nearest end's distance)
             points = [(label, u, float(np.interp(u, unds, ys[0])))
                       for label, w, u in PAPER_POINTS["verification 2"]
-                      if unds.min() - 1e-9 <= u <= unds.max() + 1e-9]
+                      if _within(u, unds)]
             figs["lines"] = plots.line_plot(
                 unds, ys, [f"walk {w:g}" for w in present], x_label="undulation",
                 y_label="distance (m)", marks=points,
@@ -188,10 +188,14 @@ def write_sweep_plots(out: OutputDir, job: Job, table: list[dict], variations: l
     return heatmaps
 
 
+def _within(value: float, axis: np.ndarray) -> bool:
+    """Whether ``value`` lies within the swept values of ``axis`` (to rounding)."""
+    return axis.min() - 1e-9 <= value <= axis.max() + 1e-9
+
+
 def _inside(mark, walks, unds) -> bool:
     _, _, w, u = mark
-    return walks.min() - 1e-9 <= w <= walks.max() + 1e-9 and \
-        unds.min() - 1e-9 <= u <= unds.max() + 1e-9
+    return _within(w, walks) and _within(u, unds)
 
 
 def best_job(job: Job, entries, table: list[dict]) -> Job:
