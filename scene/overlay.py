@@ -91,6 +91,23 @@ class OverlayLayout:
     def size(self, px: float) -> int:
         return max(8, int(round(px * self.scale)))
 
+    def _header_sizes(self, xs: np.ndarray, measure: Measure) -> tuple[int, int, int]:
+        """The top band's label, distance and swatch sizes (px): 22, 14 and 11 at 540 rows,
+        each made smaller where the lanes (at pixel columns ``xs``) stand too close for the
+        widest label with its swatch, or a distance of up to 888.8 m, to fit between them;
+        so that they never overlap, and stay the same size from frame to frame."""
+        s = self.size
+        label, number, sw = s(22), s(14), s(11)
+        pitch = float(np.min(np.diff(np.sort(xs)))) if len(xs) > 1 else float(self.width)
+        widest = max(measure(lane.label, label, True)[0] for lane in self.lanes) + sw + s(12)
+        if widest > pitch:
+            fit = pitch / widest
+            label, sw = max(8, int(label * fit)), max(4, int(sw * fit))
+        numbers = measure("888.8 m", number, True)[0] + s(6)
+        if numbers > pitch:
+            number = max(8, int(number * pitch / numbers))
+        return label, number, sw
+
     def items(self, camera: Camera, t: float, distances, measure: Measure) -> list[Item]:
         """What to draw at time ``t`` with each lane's distance so far, in drawing order.
 
@@ -110,14 +127,14 @@ class OverlayLayout:
         out.append(Fill(0, 0, self.width, self.header, BAND))
         centre = np.asarray(camera.target)
         xs, _ = camera.project(np.array([[lane.lane_x, centre[1], 0.0] for lane in self.lanes]))
+        label, number, sw = self._header_sizes(xs[:, 0], measure)
         for lane, (px, _), dist in zip(self.lanes, xs, distances, strict=True):
             x = int(px)
-            out.append(Text(lane.label, x, s(4), s(22), bold=True, anchor="ct"))
-            w, _ = measure(lane.label, s(22), True)
-            sw = s(11)
+            out.append(Text(lane.label, x, s(4), label, bold=True, anchor="ct"))
+            w, _ = measure(lane.label, label, True)
             x0 = max(x - w // 2 - sw - s(4), 0)
             out.append(Fill(x0, s(9), x0 + sw, s(9) + sw, lane.colour))
-            out.append(Text(f"{dist:.1f} m", x, s(31), s(14), bold=True, anchor="ct"))
+            out.append(Text(f"{dist:.1f} m", x, s(31), number, bold=True, anchor="ct"))
 
         out.append(Fill(0, bottom, self.width, self.height, BAND))
         mid = bottom + self.footer // 2

@@ -104,3 +104,37 @@ def test_mesh_export(traj, fmt):
     else:                            # y up: mukade's (x, y, z) is glTF's (x, z, -y)
         every = np.concatenate([posed[m.name] for m in poser.meshes]) @ Y_UP.T
         assert np.allclose(loaded.bounds, [every.min(axis=0), every.max(axis=0)], atol=1e-5)
+
+
+@pytest.mark.parametrize("count, width", [(4, 960), (20, 1920), (24, 1920)])
+def test_the_header_labels_never_overlap_however_many_lanes_stand_side_by_side(count, width):
+    """Each lane's label with its swatch, and its distance, stay clear of its neighbours'
+    (a measure of 0.6 of the size per character stands in for the font); four lanes at 960
+    px keep the full sizes. (Below 8 px a label shrinks no further.)"""
+    from mukade.scene.camera import Camera
+    from mukade.scene.overlay import Fill, Lane, OverlayLayout, Text
+
+    def measure(text, size, bold):
+        return int(0.6 * size * len(text)), size
+    lanes = [Lane(f"{chr(65 + i // 5)} {('IK', 'FK', '0.3', '0.6', '1.0')[i % 5]}", 0.5, 0.5,
+                  (1.0, 0.0, 0.0), 7.0 * (i - (count - 1) / 2)) for i in range(count)]
+    height = width * 800 // 1920
+    layout = OverlayLayout(lanes, (0.0, 10.0), 80.0, width, height)
+    half = 7.0 * count / 2 + 4
+    distance = half / np.tan(np.radians(20))
+    camera = Camera((0.0, -distance * 0.3, distance), (0.0, 20.0, 0.0), 40.0, width, height)
+    items = layout.items(camera, 1.0, np.full(count, 123.4), measure)
+    labels = [i for i in items if isinstance(i, Text) and i.text in {x.label for x in lanes}]
+    swatches = [i for i in items if isinstance(i, Fill) and i.y0 < layout.header and i.x1 <
+                width and i.y1 < layout.header]
+    numbers = [i for i in items if isinstance(i, Text) and i.text == "123.4 m"]
+    assert len(labels) == len(numbers) == count and len(swatches) == count
+    spans = sorted((s.x0, t.x + measure(t.text, t.size, True)[0] / 2)
+                   for s, t in zip(swatches, labels, strict=True))
+    assert all(a[1] <= b[0] for a, b in zip(spans, spans[1:]))
+    boxes = sorted((n.x - measure(n.text, n.size, True)[0] / 2,
+                    n.x + measure(n.text, n.size, True)[0] / 2) for n in numbers)
+    assert all(a[1] <= b[0] for a, b in zip(boxes, boxes[1:]))
+    if count == 4:
+        assert {t.size for t in labels} == {layout.size(22)}
+        assert {n.size for n in numbers} == {layout.size(14)}
