@@ -60,6 +60,12 @@ class Dimensions:
 LEG_CONTROLLERS = ("ik", "fk", "physics")
 #: inter-segment joints of physics legs: servo-driven to eq. 3.5, or a passive spring and damper
 BODIES = ("driven", "passive")
+#: MuJoCo's friction cones: the default pyramid, or the exact (elliptic) Coulomb cone
+CONES = ("pyramidal", "elliptic")
+#: the highest friction a pyramidal cone is run at: measured stable to 3 (the feet carry the
+#: weight within 1.3 %); at 5 they carry half of it and the body drops on the ground, at 10
+#: 3.5 % and it bounces (docs/method.md). The elliptic cone carries it at 10.
+PYRAMID_FRICTION = 3.0
 #: friction at the feet of FK legs: dry (Coulomb) or viscous (least squares)
 FRICTIONS = ("dry", "viscous")
 #: what the feet of FK legs balance: the body's translation only (its yaw prescribed by
@@ -123,6 +129,7 @@ class PhysicsSettings:
     body : 'driven' or 'passive' inter-segment yaw joints.
     body_gain : the driven yaw joints' servo gain (N m/rad).
     body_stiffness, body_damping : a passive yaw joint's spring (N m/rad) and damper.
+    cone : MuJoCo's friction cone, 'pyramidal' or 'elliptic'.
     """
 
     friction: float = 0.6
@@ -135,6 +142,7 @@ class PhysicsSettings:
     body_gain: float = 5.0e6
     body_stiffness: float = 2.0e4
     body_damping: float = 2.0e4
+    cone: str = "pyramidal"
 
 
 @dataclass(frozen=True)

@@ -122,7 +122,8 @@ def model_xml(spec: ModelSpec, settings: PhysicsSettings) -> str:
                           for side in SIDE_NAMES)
     return f"""<mujoco model="{spec.label}">
   <compiler angle="degree" autolimits="true"/>
-  <option timestep="{_f(s.timestep)}" gravity="0 0 {_f(-s.gravity)}" integrator="implicitfast"/>
+  <option timestep="{_f(s.timestep)}" gravity="0 0 {_f(-s.gravity)}" integrator="implicitfast"
+          cone="{s.cone}"/>
   <default>
     <geom density="{_f(s.density)}" contype="0" conaffinity="0"/>
     <default class="segment"><geom type="capsule" contype="2" conaffinity="1"/></default>

@@ -13,7 +13,7 @@ from typing import Any
 
 from mukade.files import json_safe
 from mukade.sim.fk import swing_problem
-from mukade.sim.model import FKSettings, IKSettings, ModelSpec
+from mukade.sim.model import PYRAMID_FRICTION, FKSettings, IKSettings, ModelSpec
 
 from .schema import Problems, join, keys_of, read_section, setting_text, show, unknown_keys
 from .spec import (
@@ -90,18 +90,15 @@ class Job:
         """One model per combination of the sweep, in the order of the sweep's table."""
         out = []
         for variation in self.sweep.variations():
-            gait, body = self.gait, self.body
+            tables = {"gait": self.gait, "body": self.body, "physics": self.physics}
             for path, value in variation.items():
                 table, key = path.split(".")
-                if table == "gait":
-                    gait = replace(gait, **{key: value})
-                else:
-                    body = replace(body, **{key: value})
+                tables[table] = replace(tables[table], **{key: value})
             suffix = "".join(f" {p.split('.')[1]}={setting_text(v)}"
                              for p, v in variation.items())
             for w, u in self.sweep.mixes():
                 out.append(ModelEntry(label=f"w{w:g} u{u:g}{suffix}", walk=w, undulation=u,
-                                      gait=gait, body=body, physics=self.physics))
+                                      **tables))
         return out
 
     def to_dict(self) -> dict[str, Any]:
@@ -246,6 +243,12 @@ def _cross_checks(job: Job, problems: Problems) -> None:
                      "over 2^32 samples a frame; expected at most "
                      f"{(2**32 - 1) // (width * height)} for adaptive sampling, or "
                      'render.sampling = "uniform"')
+    _model_checks(job, problems)
+
+
+def _model_checks(job: Job, problems: Problems) -> None:
+    """Each model's (and each sweep combination's) legs, gait and physics: settings that are
+    each valid but do not go together, each problem reported once."""
     reported = set()
     if job.sweep is not None:
         for entry in {(m.gait, m.body): m for m in job.sweep_models()}.values():
@@ -269,10 +272,19 @@ def _cross_checks(job: Job, problems: Problems) -> None:
         if why and gait_at not in reported:
             reported.add(gait_at)
             problems.add(join(gait_at, "right_stride"), why)
+        physics_at = "physics" if m.physics == job.physics else join(join("models", i),
+                                                                      "physics")
+        why = physics_problem(m)
+        if why and physics_at not in reported:
+            reported.add(physics_at)
+            problems.add(join(physics_at, "friction"), why)
     if job.sweep is not None:
         why = next((w for m in job.sweep_models() if (w := gait_problem(m.gait))), None)
         if why:
             problems.add("sweep.vary" if job.sweep.vary else "gait.right_stride", why)
+        why = next((w for m in job.sweep_models() if (w := physics_problem(m))), None)
+        if why:
+            problems.add("sweep.vary" if job.sweep.vary else "physics.friction", why)
 
 
 def _gb(n: float) -> str:
@@ -313,6 +325,17 @@ def gait_problem(gait: Gait) -> str | None:
     if gait.legs == "ik" and gait.right_stride != 1.0:
         return (f"right_stride {gait.right_stride:g} with IK legs, whose feet stand on the "
                 "head's footholds; expected 1, or legs = \"fk\"")
+    return None
+
+
+def physics_problem(model) -> str | None:
+    """Why a model's physics settings cannot run, or None: MuJoCo's pyramidal friction cone
+    fails above a friction of 3 (docs/method.md has the figures)."""
+    p = model.physics
+    if model.gait.legs == "physics" and p.cone == "pyramidal" and p.friction > PYRAMID_FRICTION:
+        return (f"friction {p.friction:g} with the pyramidal cone, which holds the body up only "
+                f"to {PYRAMID_FRICTION:g} (at 5 the feet carry half its weight); expected at "
+                f'most {PYRAMID_FRICTION:g}, or physics.cone = "elliptic"')
     return None
 
 

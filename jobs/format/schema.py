@@ -428,8 +428,10 @@ class Vary(Spec):
     tables: tuple[tuple[str, type], ...] = ()
 
     def expect(self) -> str:
-        names = " and ".join(name for name, _ in self.tables)
-        return f"tables {names}, each key an array of values to try"
+        names = [name for name, _ in self.tables]
+        listed = " and ".join(names) if len(names) < 3 else (", ".join(names[:-1])
+                                                             + f" and {names[-1]}")
+        return f"tables {listed}, each key an array of values to try"
 
     def read_into(self, value, path, problems):
         if not isinstance(value, dict):

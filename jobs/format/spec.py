@@ -17,6 +17,7 @@ from mukade.render.video import X264_PRESETS
 from mukade.sim.model import (
     BALANCES,
     BODIES,
+    CONES,
     FRICTIONS,
     LEG_CONTROLLERS,
     MATCH_IK,
@@ -213,6 +214,9 @@ class Physics:
                                 doc="`physics` legs, `passive` body: the yaw joints' spring")
     body_damping: float = num(_P.body_damping, lo=0, hi=1e9, unit="N m s/rad",
                               doc="`physics` legs: the yaw joints' damping")
+    cone: str = choice(_P.cone, CONES,
+                       doc="`physics` legs: MuJoCo's friction cone, `pyramidal` (its default; "
+                       "friction at most 3) or `elliptic` (the exact Coulomb cone; slower)")
 
     def settings(self) -> PhysicsSettings:
         return PhysicsSettings(**asdict(self))
@@ -350,9 +354,10 @@ class Sweep:
         (), lo=0, hi=1, names="[[walk, undulation], ...]", default_doc="none",
         doc="a list of mixes instead of the two axes")
     vary: tuple[tuple[str, tuple], ...] = vary(
-        (("gait", Gait), ("body", Body)), default_doc="none",
+        (("gait", Gait), ("body", Body), ("physics", Physics)), default_doc="none",
         doc="further settings to try, e.g. `[sweep.vary.gait] cycle_speed = [1.0, 2.0]`; each "
-        "combination of them gets its own heatmap (`heatmap_NN.png`)")
+        "combination of them gets its own heatmap (`heatmap_NN.png`); a sweep of one mix over "
+        "two numerical settings gets one heatmap over those two (`heatmap.png`, `settings.md`)")
     best: int = num(0, lo=0, hi=LIMITS["models"], limit="models", integer=True,
                     doc="how many of the fastest mixes `mukade run` renders side by side")
 

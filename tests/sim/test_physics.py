@@ -87,6 +87,34 @@ def test_the_feet_carry_the_weight_cycle_by_cycle():
             assert mean == pytest.approx(r.mass * 9.81, rel=0.05), (mix, cycle)
 
 
+def test_the_elliptic_cone_holds_the_body_up_where_the_pyramid_cannot():
+    """At a friction of 10 and a slow gait (2 s cycles) the elliptic cone's feet carry m g
+    within 5 % over the second cycle; the pyramidal cone's, above the 3 that jobs allow it,
+    carry well under it at 5 (why the job format refuses it)."""
+    slow = spec(0.0, 1.0, cycle_speed=1.0)
+    for cone, friction in (("elliptic", 10.0), ("pyramidal", 5.0)):
+        r = simulate_physics(slow, sample_times(4.0, 100),
+                             PhysicsSettings(friction=friction, cone=cone))
+        carried = r.normal_force.sum(axis=(1, 2))[200:400].mean() / (r.mass * 9.81)
+        if cone == "elliptic":
+            assert carried == pytest.approx(1.0, abs=0.05)
+        else:
+            assert carried < 0.7
+
+
+def test_a_friction_the_pyramidal_cone_cannot_hold_is_refused(tiny_job, tmp_path, capsys):
+    from mukade.jobs.runner.cli import main
+    out = tmp_path / "out"
+    assert main(["simulate", str(tiny_job("gait.legs=physics", "physics.friction=5")),
+                 "--out", str(out), "-q"]) == 2
+    said = capsys.readouterr().err
+    assert "physics.friction: friction 5 with the pyramidal cone" in said
+    assert 'physics.cone = "elliptic"' in said and not out.exists()
+    assert main(["simulate", str(tiny_job("gait.legs=physics", "physics.friction=5",
+                                          "physics.cone=elliptic", "job.duration=0.3")),
+                 "--out", str(out), "-q"]) == 0
+
+
 def test_the_same_run_is_the_same_bits():
     """Determinism on this machine."""
     a = simulate_physics(spec(), sample_times(1.0, FPS))
@@ -179,13 +207,28 @@ def test_the_physics_metrics_of_a_run():
                                                     "cost_of_transport"))
 
 
-def test_the_paper_physics_job_sets_each_lanes_friction():
-    """jobs/paper/physics.toml: verification 1's mixes with IK, FK and physics legs at three
-    frictions, each lane's friction its own [models.physics]."""
+@pytest.mark.parametrize("name, verification", [("physics", "verification1"),
+                                                ("physics2", "verification2"),
+                                                ("physics3", "verification3")])
+def test_the_paper_physics_jobs_set_each_verifications_mixes_and_each_lanes_friction(
+        name, verification):
+    """jobs/paper/physics.toml, physics2.toml, physics3.toml: each verification's mixes
+    (and the thesis' distances) with IK, FK and physics legs at three frictions, each lane's
+    friction its own [models.physics]."""
     from mukade.jobs.format.loader import load_job, resolve_job_path
-    specs = load_job(resolve_job_path("paper/physics")).model_specs()
-    assert len(specs) == 20
+    job = load_job(resolve_job_path(f"paper/{name}"))
+    thesis = load_job(resolve_job_path(f"paper/{verification}")).models
+    specs = job.model_specs()
+    assert len(specs) == 5 * len(thesis)
     got = {s.label: (s.gait.legs, s.physics.friction) for s in specs}
-    assert got["A IK"][0] == "ik" and got["B FK"][0] == "fk"
-    assert got["C 0.3"] == ("physics", 0.3) and got["D 1.0"] == ("physics", 1.0)
-    assert got["A IK"][1] == PhysicsSettings().friction      # the job's own [physics]
+    for m in thesis:
+        lanes = {kind: next(x for x in job.models if x.label == f"{m.label} {kind}")
+                 for kind in ("IK", "FK", "0.3", "0.6", "1.0")}
+        for lane in lanes.values():
+            assert (lane.walk, lane.undulation) == (m.walk, m.undulation)
+            if not math.isnan(m.paper_distance):
+                assert lane.paper_distance == m.paper_distance
+        assert got[f"{m.label} IK"][0] == "ik" and got[f"{m.label} FK"][0] == "fk"
+        assert got[f"{m.label} 0.3"] == ("physics", 0.3)
+        assert got[f"{m.label} 1.0"] == ("physics", 1.0)
+        assert got[f"{m.label} IK"][1] == PhysicsSettings().friction  # the job's own [physics]
