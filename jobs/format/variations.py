@@ -15,9 +15,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from mukade.sim import fk
-from mukade.sim.model import MATCH_IK
+from mukade.sim.model import CONES, MATCH_IK
 
-from .job import FRAME_TOLERANCE, Job, gait_problem, leg_problem
+from .job import FRAME_TOLERANCE, Job, gait_problem, leg_problem, physics_problem
 
 
 @dataclass(frozen=True)
@@ -56,31 +56,68 @@ def _other(path: str, options: tuple[str, ...]) -> Callable[[Job], tuple]:
                              if o not in {getattr(getattr(m, section), key) for m in job.models})
 
 
+def has_physics(job: Job) -> bool:
+    return any(m.gait.legs == "physics" for m in job.models)
+
+
+def _coarse(fine: Callable[[Job], tuple], *values) -> Callable[[Job], tuple]:
+    """``fine``'s values, or ``values`` for a job with physics legs (a physics trial takes
+    some 2.5 s a model: a few values either side of the job's own keep its robustness run to
+    minutes)."""
+    return lambda job: values if has_physics(job) else fine(job)
+
+
+def _other_legs(job: Job) -> tuple:
+    """The legs a job's models do not have: IK or FK; with physics legs, both."""
+    own = {m.gait.legs for m in job.models}
+    return tuple(x for x in ("ik", "fk") if x not in own or "physics" in own)
+
+
 BOTH, FK_ONLY = ("ik", "fk"), ("fk",)
-#: every setting varied, with its range (docs/science.md explains the choice)
+ALL, DRIVEN, PHYSICS = ("ik", "fk", "physics"), ("fk", "physics"), ("physics",)
+#: every setting varied, with its range (docs/science.md explains the choice); physics legs
+#: get a coarser grid of the shared ones (:func:`_coarse`)
 SETTINGS = (
-    Setting("job.fps", "numerical", BOTH, "value", _fixed(15, 20, 24, 60, 120, 240)),
+    Setting("job.fps", "numerical", ALL, "value",
+            _coarse(_fixed(15, 20, 24, 60, 120, 240), 24, 60)),
     Setting("fk.step", "numerical", FK_ONLY, "value",
             _fixed(*(round(math.pi / d, 10) for d in (8, 16, 64, 128)))),
     Setting("fk.smoothing", "numerical", FK_ONLY, "factor", _fixed(0.3, 0.5, 2.0, 3.0)),
     Setting("ik.tolerance", "numerical", ("ik",), "value", _fixed(1e-8, 1e-7, 1e-5, 1e-4)),
-    Setting("gait.swing_height", "model", BOTH, "value", _grid(0.05, 0.4, 0.05)),
-    Setting("gait.cycle_speed", "model", BOTH, "value", _fixed(1.0, 1.5, 2.5, 3.0, 4.0)),
-    Setting("gait.undulation_max_deg", "model", BOTH, "value", _grid(70.0, 110.0, 2.0)),
-    Setting("gait.body_phase", "model", BOTH, "value",
-            _fixed(*(round(k * math.pi / 12, 10) for k in range(-12, 12)))),
-    Setting("gait.leg_waves", "model", FK_ONLY, "factor", _grid(0.5, 1.5, 0.025)),
-    Setting("body.segments", "model", BOTH, "value", _grid(9, 41, 1)),
-    Setting("body.segment_spacing", "model", BOTH, "value", _grid(0.3, 0.7, 0.025)),
-    Setting("body.leg_reach", "model", BOTH, "value", _grid(0.7, 1.3, 0.05)),
-    Setting("body.hip_offset", "model", BOTH, "value", _grid(0.3, 0.6, 0.05)),
-    Setting("gait.legs", "choice", BOTH, "value", _other("gait.legs", ("ik", "fk"))),
+    Setting("physics.timestep", "numerical", PHYSICS, "value", _fixed(0.0005, 0.002)),
+    Setting("gait.swing_height", "model", ALL, "value",
+            _coarse(_grid(0.05, 0.4, 0.05), 0.1, 0.3)),
+    Setting("gait.cycle_speed", "model", ALL, "value",
+            _coarse(_fixed(1.0, 1.5, 2.5, 3.0, 4.0), 1.0, 3.0)),
+    Setting("gait.undulation_max_deg", "model", ALL, "value",
+            _coarse(_grid(70.0, 110.0, 2.0), 70.0, 80.0, 100.0, 110.0)),
+    Setting("gait.body_phase", "model", ALL, "value",
+            _coarse(_fixed(*(round(k * math.pi / 12, 10) for k in range(-12, 12))),
+                    *(round(k * math.pi / 4, 10) for k in (-2, -1, 1, 2)))),
+    Setting("gait.leg_waves", "model", DRIVEN, "factor",
+            _coarse(_grid(0.5, 1.5, 0.025), 0.75, 1.25)),
+    Setting("body.segments", "model", ALL, "value", _coarse(_grid(9, 41, 1), 15, 31)),
+    Setting("body.segment_spacing", "model", ALL, "value",
+            _coarse(_grid(0.3, 0.7, 0.025), 0.4, 0.6)),
+    Setting("body.leg_reach", "model", ALL, "value", _coarse(_grid(0.7, 1.3, 0.05), 0.8, 1.2)),
+    Setting("body.hip_offset", "model", ALL, "value",
+            _coarse(_grid(0.3, 0.6, 0.05), 0.35, 0.55)),
+    Setting("physics.friction", "model", PHYSICS, "value",
+            _fixed(0.3, 0.45, 0.8, 1.0, 1.5, 2.0)),
+    Setting("physics.density", "model", PHYSICS, "factor", _fixed(0.5, 2.0)),
+    Setting("physics.leg_gain", "model", PHYSICS, "factor", _fixed(0.5, 2.0)),
+    Setting("physics.leg_damping", "model", PHYSICS, "factor", _fixed(0.5, 2.0)),
+    Setting("physics.body_gain", "model", PHYSICS, "factor", _fixed(0.5, 2.0)),
+    Setting("gait.legs", "choice", ALL, "value", _other_legs),
     Setting("gait.friction", "choice", FK_ONLY, "value",
             _other("gait.friction", ("dry", "viscous"))),
     Setting("gait.balance", "choice", FK_ONLY, "value",
             _other("gait.balance", ("force", "force_torque"))),
-    Setting("gait.leg_waves", "choice", FK_ONLY, "value", _fixed(1.0, 2.0),
+    Setting("gait.leg_waves", "choice", DRIVEN, "value", _fixed(1.0, 2.0),
             label="gait.leg_waves, one for all"),
+    Setting("physics.body", "choice", PHYSICS, "value",
+            _other("physics.body", ("driven", "passive"))),
+    Setting("physics.cone", "choice", PHYSICS, "value", _other("physics.cone", CONES)),
 )
 
 
@@ -145,7 +182,8 @@ def trials(job: Job) -> tuple[list[tuple[Setting, object, Job]], list[str]]:
                 continue                                   # the baseline itself
             other = changed(job, setting, value)
             why = next((w for m in other.models
-                        if (w := leg_problem(m.gait, m.body) or gait_problem(m.gait))), None)
+                        if (w := leg_problem(m.gait, m.body) or gait_problem(m.gait)
+                            or physics_problem(m))), None)
             if why:
                 skipped.append(f"{setting.path} = {_words(value)}: {why}")
                 continue
@@ -159,12 +197,19 @@ def trials(job: Job) -> tuple[list[tuple[Setting, object, Job]], list[str]]:
 
 
 def legs_of(job: Job) -> str:
-    """The job's legs in words, with what its FK legs' lag comes from."""
+    """The job's legs in words, with what its FK legs' lag comes from and its physics legs'
+    friction and body."""
     kinds = sorted({m.gait.legs for m in job.models})
     words = []
     for kind in kinds:
         if kind == "ik":
             words.append("IK legs")
+            continue
+        if kind == "physics":
+            mine = [m.physics for m in job.models if m.gait.legs == "physics"]
+            mu = "/".join(f"{x:g}" for x in sorted({p.friction for p in mine}))
+            body = "/".join(sorted({p.body for p in mine}))
+            words.append(f"physics legs (mu {mu}, {body} body)")
             continue
         mine = [m for m in job.models if m.gait.legs == "fk"]
         lag = {m.gait.leg_waves for m in mine}

@@ -144,10 +144,6 @@ def cmd_robustness(args) -> int:
     if job.sweep is not None:
         raise bad_input(f"{args.file}: a sweep; expected a job of models side by side, whose "
                         "ordering robustness recomputes")
-    if any(m.gait.legs == "physics" for m in job.models):
-        raise bad_input(f"{args.file}: physics legs; robustness recomputes a job some 150 "
-                        "times, which takes hours with MuJoCo: expected IK or FK legs (sweep "
-                        "physics settings with [sweep.vary.gait] instead)")
     if len(job.models) < 2:
         raise bad_input(f"{args.file}: {len(job.models)} model; expected at least two, whose "
                         "ordering robustness recomputes")

@@ -45,12 +45,12 @@ def robustness(job: Job, options: RunOptions | None = None
     """Simulate the job and every change of it; returns the summary, the trials, the values
     left out, and the seconds it took."""
     options = options or RunOptions()
-    started = time.perf_counter()
-    plan, skipped = trials(job)
+    started, (plan, skipped) = time.perf_counter(), trials(job)
     items = [(job.info.duration, job.info.fps, tuple(job.model_specs()))]
     items += [(j.info.duration, j.info.fps, tuple(j.model_specs())) for _, _, j in plan]
-    found: list[tuple[float, ...]] = []
-    for chunk in run_chunks(TrialWorker, None, items, options, most=TRIALS_PER_CHUNK,
+    found: list[tuple[float, ...]] = []       # (a physics trial takes seconds: one a chunk)
+    most = 1 if any(m.gait.legs == "physics" for m in job.models) else TRIALS_PER_CHUNK
+    for chunk in run_chunks(TrialWorker, None, items, options, most=most,
                             inline=True, name=lambda item: "a trial of the robustness run"):
         found += chunk
     labels = [m.label for m in job.models]

@@ -110,3 +110,37 @@ def test_a_shortened_stride_with_ik_legs_is_refused_in_a_sweep_too(tmp_path, cap
     assert "right_stride 0.8 with IK legs" in capsys.readouterr().err
     assert main(["validate", "paper/sweep", "--set", "gait.right_stride=0.8",
                  "--set", "gait.legs=fk"]) == 0
+
+
+def test_physics_jobs_vary_their_physics_on_a_coarser_grid_and_others_none_of_it(tiny_job):
+    """A physics trial takes seconds a model: physics legs get a few values either side of
+    the job's own for the shared settings, and the physics settings besides; IK and FK jobs
+    keep the fine grids and vary no physics setting."""
+    kinematic = {s.path: v for s, v, _ in trials(load_job(tiny_job("gait.legs=fk")))[0]}
+    plan, _ = trials(load_job(tiny_job("gait.legs=physics")))
+    values: dict[str, list] = {}
+    for s, v, _ in plan:
+        values.setdefault(s.name, []).append(v)
+    assert not any(p.startswith("physics.") for p in kinematic)
+    for path in ("physics.friction", "physics.timestep", "physics.density",
+                 "physics.leg_gain", "physics.body"):
+        assert path in values, path
+    assert values["gait.legs"] == ["ik", "fk"]
+    assert values["body.segments"] == [15, 31]
+    assert values["gait.undulation_max_deg"] == [70.0, 80.0, 100.0, 110.0]
+    assert "fk.step" not in values and "gait.friction" not in values
+    assert len(plan) < 60 < len(trials(load_job(tiny_job("gait.legs=fk")))[0])
+    passive = [j for s, v, j in plan if s.path == "physics.body"]
+    assert [m.physics.body for m in passive[0].models] == ["passive", "passive"]
+
+
+def test_a_physics_job_runs_its_robustness(tiny_job, tmp_path):
+    """Briefly (0.5 s runs): the command runs physics trials and says what legs they had."""
+    out = tmp_path / "phys"
+    assert main(["robustness", str(tiny_job("gait.legs=physics", "job.duration=0.5")),
+                 "--out", str(out), "-q", "--workers", "1"]) == 0
+    text = (out / "robustness.md").read_text()
+    assert "physics legs (mu 0.6, driven body)" in text
+    assert "| physics.friction | model | 0.6 | 0.3 to 2 |" in text
+    data = json.loads((out / "robustness.json").read_text())
+    assert {s["setting"] for s in data["settings"]} >= {"physics.friction", "physics.body"}
