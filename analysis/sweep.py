@@ -1,10 +1,12 @@
 """A sweep's science: its table (a row per model: the mix, the varied settings, the metrics),
 the grid of distances over walk x undulation, the ridge of the best undulation per walk
-weight, and the fastest mixes."""
+weight, and the fastest mixes; for a sweep of one mix over two settings, the grid over those
+two and the fastest of the second setting at each value of the first."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -96,3 +98,83 @@ def offset_series(table: list[dict]) -> list[tuple[str, np.ndarray, np.ndarray]]
                         if k != "gait.legs")
         out.append((name, x[order], y[order]))
     return out
+
+
+def setting_axes(mixes: list, vary) -> tuple[str, str] | None:
+    """The two settings that a sweep of one mix draws its heatmap over: (x path, y path),
+    the first and second of ``vary`` ((path, values), ...). Only a sweep of one mix over
+    exactly two numerical settings of more than one value each has them (a body-phase sweep
+    has its own figure); None for any other."""
+    if len(mixes) != 1 or len(vary) != 2 or any(path == BODY_PHASE for path, _ in vary):
+        return None
+    for _, values in vary:
+        if len(values) < 2 or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                      for v in values):
+            return None
+    return vary[0][0], vary[1][0]
+
+
+def settings_grid(table: list[dict], x_path: str, y_path: str):
+    """(x values, y values, distances (len(y), len(x)), NaN where none) of a sweep over two
+    settings."""
+    xs = np.unique([r[x_path] for r in table]).astype(float)
+    ys = np.unique([r[y_path] for r in table]).astype(float)
+    grid = np.full((len(ys), len(xs)), np.nan)
+    for r in table:
+        grid[np.searchsorted(ys, r[y_path]), np.searchsorted(xs, r[x_path])] = r["distance_m"]
+    return xs, ys, grid
+
+
+@dataclass(frozen=True)
+class Column:
+    """One x value of a two-setting sweep: the y value that went furthest there, its
+    distance, and every y within the tie tolerance of it (the band it cannot be told from)."""
+
+    x: float
+    best: float
+    distance_m: float
+    tied: tuple[float, ...]
+
+
+def best_along(xs: np.ndarray, ys: np.ndarray, grid: np.ndarray) -> list[Column]:
+    """For each x with data, the fastest y and the ys tied with it."""
+    out = []
+    for i, x in enumerate(xs):
+        column = grid[:, i]
+        if not np.isfinite(column).any():
+            continue
+        k = int(np.nanargmax(column))
+        top = float(column[k])
+        tied = tuple(float(y) for y, d in zip(ys, column, strict=True)
+                     if np.isfinite(d) and top - d <= tie_tolerance(top))
+        out.append(Column(float(x), float(ys[k]), top, tied))
+    return out
+
+
+def trend(columns: list[Column]) -> dict:
+    """How the fastest y moves with x: 'rises', 'falls', 'stays' or 'not monotonic' (of the
+    fastest values); whether the tie bands of the first and last x are apart (so that the
+    change is beyond the ties); and, where every x and y is positive, the slope of
+    log(best y) against log(x) (least squares) and, from 4 values of x, its standard error."""
+    best = [c.best for c in columns]
+    steps = np.diff(best)
+    if len(best) < 2 or not steps.any():
+        word = "stays"
+    elif (steps >= 0).all():
+        word = "rises"
+    elif (steps <= 0).all():
+        word = "falls"
+    else:
+        word = "not monotonic"
+    first, last = columns[0], columns[-1]
+    apart = (len(columns) > 1 and (max(first.tied) < min(last.tied)
+                                   or min(first.tied) > max(last.tied)))
+    slope = error = None
+    xs = np.array([c.x for c in columns])
+    if len(columns) > 1 and (xs > 0).all() and all(b > 0 for b in best):
+        slope = float(np.polyfit(np.log(xs), np.log(best), 1)[0])
+    if slope is not None and len(columns) >= 4:          # a standard error needs 2 spare points
+        _, cov = np.polyfit(np.log(xs), np.log(best), 1, cov=True)
+        error = float(np.sqrt(cov[0, 0]))
+    return {"word": word, "beyond_ties": bool(apart), "log_slope": slope,
+            "log_slope_error": error}

@@ -351,7 +351,8 @@ def body_wave_plot(time: np.ndarray, heading_deg: np.ndarray, onsets: Sequence[n
 def heatmap_plot(x: np.ndarray, y: np.ndarray, values: np.ndarray, *, x_label: str,
                  y_label: str, unit: str, title: str = "", ridge: np.ndarray | None = None,
                  marks: Sequence[tuple[str, str, float, float]] = (),
-                 best: tuple[float, float] | None = None):
+                 best: tuple[float, float] | None = None,
+                 ridge_label: str = "fastest for each walk"):
     """A value over a grid (``values`` (len(y), len(x)), NaN allowed) with contour lines, the
     ``ridge`` (K, 2: x and the best y for each x) and labelled ``marks`` (label, group, x, y):
     marks of different groups at the same point are drawn nested, and labelled together."""
@@ -368,7 +369,7 @@ def heatmap_plot(x: np.ndarray, y: np.ndarray, values: np.ndarray, *, x_label: s
             ax.clabel(contours, fontsize=5.5, fmt="%g", inline=True)
         if ridge is not None and len(ridge):
             ax.plot(ridge[:, 0], ridge[:, 1], color="#ff4d4d", lw=1.2,
-                    label="fastest for each walk", gid="ridge")
+                    label=ridge_label, gid="ridge")
         _marks(ax, marks)
         if best is not None:
             ax.scatter([best[0]], [best[1]], marker="*", s=110, facecolors="none",

@@ -1,6 +1,7 @@
 """The figure set of a sweep: per variation a heatmap of the distance over walk x undulation
 (contours, the ridge, the thesis' models, the fastest mix) and, where the sweep has the walk
-weight of verification 2, the distance against undulation at that walk."""
+weight of verification 2, the distance against undulation at that walk; a sweep of one mix
+over two settings, one heatmap over those two and its table."""
 
 from __future__ import annotations
 
@@ -13,7 +14,15 @@ from mukade.analysis.biology import (
     THEORY_NO_UNDULATION_BLC,
     THEORY_WORST_BLC,
 )
-from mukade.analysis.sweep import offset_series, ridge, sweep_grid, within
+from mukade.analysis.sweep import (
+    best_along,
+    offset_series,
+    ridge,
+    settings_grid,
+    sweep_grid,
+    trend,
+    within,
+)
 from mukade.analysis.thesis import LINE_WALKS, PAPER_POINTS
 
 from .tables import csv_table
@@ -106,3 +115,111 @@ def offset_markdown(table: list[dict]) -> str:
              *markdown_table(["curve", "best offset (rad)", "best (body lengths / cycle)",
                               "worst offset (rad)", "worst (body lengths / cycle)"], rows)]
     return "\n".join(lines) + "\n"
+
+
+#: the lowest share of a column's fastest that a two-setting heatmap tells apart (what is
+#: slower is drawn in the darkest colour, so that the colours resolve the optimum's width)
+SHARE_FLOOR = 90.0
+#: a two-setting table's measure of an optimum's width: the values within this share of it
+NEAR = 0.01
+
+
+def _scaled(values: np.ndarray, name: str) -> tuple[np.ndarray, str]:
+    """A setting's values as a figure's axis: log10 of them where they are positive and
+    span a factor of 10 or more (stiffnesses, gains), else themselves."""
+    if (values > 0).all() and values.max() >= 10 * values.min():
+        return np.log10(values), f"log10 {name}"
+    return values, name
+
+
+def settings_figure(table: list[dict], x_path: str, y_path: str, duration: float, said: str):
+    """A sweep of one mix over two settings: the distance over them as a percentage of the
+    fastest at the same ``x_path`` value (so that each column's optimum and its width show
+    whatever the column's own speed), the fastest ``y_path`` value at each ``x_path`` value
+    as the ridge, the fastest of all starred; titled with the run's ``duration`` and what
+    the sweep holds fixed (``said``)."""
+    from . import plots  # matplotlib, only when drawing
+    xs, ys, grid = settings_grid(table, x_path, y_path)
+    px, x_label = _scaled(xs, x_path)
+    py, y_label = _scaled(ys, y_path)
+    columns = best_along(xs, ys, grid)
+    ridge_points = np.array([(px[np.searchsorted(xs, c.x)], py[np.searchsorted(ys, c.best)])
+                             for c in columns]).reshape(-1, 2)
+    top = max(columns, key=lambda c: c.distance_m)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        share = 100.0 * grid / np.nanmax(grid, axis=0, keepdims=True)
+    return plots.heatmap_plot(
+        px, py, np.maximum(share, SHARE_FLOOR), x_label=x_label, y_label=y_label,
+        unit="distance, % of the fastest in its column",
+        title=f"distance after {duration:g} s, {said}",
+        ridge=ridge_points, ridge_label=f"fastest {y_path.split('.')[1]} for each "
+        f"{x_path.split('.')[1]}",
+        best=(px[np.searchsorted(xs, top.x)], py[np.searchsorted(ys, top.best)]))
+
+
+def settings_markdown(table: list[dict], x_path: str, y_path: str, heading: str,
+                      said: str = "") -> str:
+    """``settings.md``: a sweep of one mix over two settings as a table of distances (a row
+    per ``y_path`` value, a column per ``x_path`` value, the fastest in each column in
+    bold), each column's fastest value and its tie band, and how the fastest moves."""
+    from .tables import markdown_table
+    xs, ys, grid = settings_grid(table, x_path, y_path)
+    columns = best_along(xs, ys, grid)
+    best = {c.x: c.best for c in columns}
+    rows = []
+    for j, y in enumerate(ys):
+        cells = []
+        for i, x in enumerate(xs):
+            d = grid[j, i]
+            cell = "" if not np.isfinite(d) else f"{d:.2f}"
+            cells.append(f"**{cell}**" if cell and best.get(float(x)) == float(y) else cell)
+        rows.append([f"{y:g}", *cells])
+    summary = []
+    for c in columns:
+        column = grid[:, np.searchsorted(xs, c.x)]
+        near = ys[np.isfinite(column) & (column >= (1 - NEAR) * c.distance_m)]
+        summary.append([f"{c.x:g}", f"{c.best:g}", f"{c.distance_m:.3f}",
+                        f"{min(c.tied):g} to {max(c.tied):g}" if len(c.tied) > 1 else "none",
+                        f"{near.min():g} to {near.max():g}"])
+    found = trend(columns)
+    x_name, y_name = x_path.split(".")[1], y_path.split(".")[1]
+    words = {"rises": f"rises with {x_name}", "falls": f"falls as {x_name} rises",
+             "stays": "", "not monotonic": f"does not move one way with {x_name}"}[found["word"]]
+    if found["word"] == "stays":
+        sentence = f"The fastest {y_name} is {columns[0].best:g} at every {x_name}"
+    else:
+        sentence = (f"The fastest {y_name} {words}, from {columns[0].best:g} at {x_name} "
+                    f"{columns[0].x:g} to {columns[-1].best:g} at {columns[-1].x:g}; the first "
+                    f"and last {x_name}'s tie bands "
+                    + ("are apart, so the change is beyond the ties" if found["beyond_ties"]
+                       else "overlap, so the change is within the ties"))
+    if found["log_slope"] is not None:
+        sentence += (f". A least-squares line of log {y_name} against log {x_name} has slope "
+                     f"{found['log_slope']:.2f}")
+        if found["log_slope_error"] is not None:
+            sentence += f" (standard error {found['log_slope_error']:.2f})"
+    lines = [f"# {heading}", ""]
+    if said:
+        lines += [said, ""]
+    lines += [f"Distance (m) by `{y_path}` (rows) and `{x_path}` (columns); the fastest of each "
+              "column in bold.", "",
+              *markdown_table([f"{y_name} \\ {x_name}", *(f"{x:g}" for x in xs)], rows), "",
+              *markdown_table([x_name, f"fastest {y_name}", "distance (m)",
+                               "tied with it (0.2 %)", f"within {100 * NEAR:g} %"], summary),
+              "",
+              sentence + "."]
+    return "\n".join(lines) + "\n"
+
+
+def fixed_words(job, run: bool = False) -> str:
+    """What a sweep ``job`` of one mix over two settings holds fixed: its mix and legs
+    (physics legs: their body and friction) and, with ``run``, how long each run is."""
+    (walk, undulation), = job.sweep.mixes()
+    said = f"walk {walk:g}, undulation {undulation:g}, " + {
+        "ik": "IK legs", "fk": "FK legs",
+        "physics": f"physics legs ({job.physics.body} body, mu {job.physics.friction:g})"}[
+        job.gait.legs]
+    if not run:
+        return said
+    return (f"One mix, {said}; each run {job.info.duration:g} s at {job.info.fps} fps. The "
+            "rest of the job's settings are in `manifest.json` (`job`).")

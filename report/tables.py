@@ -87,7 +87,8 @@ def distances_markdown(metrics: RunMetrics, paper: dict[str, float], title: str,
     body = [["walk", *(f"{r.walk:g}" for r in rows)],
             ["undulation", *(f"{r.undulation:g}" for r in rows)]]
     if any(r.legs != "ik" for r in rows):
-        body.append(["legs", *(r.legs.upper() for r in rows)])
+        body.append(["legs", *(r.legs.upper() if r.legs in ("ik", "fk") else r.legs
+                               for r in rows)])
         if legs:
             body.append(["leg waves (FK, physics)", *(markdown_text(legs.get(r.label, ""))
                                                       for r in rows)])

@@ -13,13 +13,13 @@ import time
 from dataclasses import replace
 
 from mukade.analysis.metrics import ModelMetrics, run_metrics
-from mukade.analysis.sweep import BODY_PHASE, fastest, sweep_table, tied_with_best
+from mukade.analysis.sweep import BODY_PHASE, fastest, setting_axes, sweep_table, tied_with_best
 from mukade.jobs.engine.executors import RunOptions, run_chunks, usable_cores
 from mukade.jobs.engine.outputs import OutputDir
 from mukade.jobs.format.job import Job
 from mukade.jobs.format.schema import setting_text
 from mukade.jobs.format.spec import SWEEP_CHUNK
-from mukade.report.sweep import offset_markdown, sweep_csv
+from mukade.report.sweep import fixed_words, offset_markdown, settings_markdown, sweep_csv
 from mukade.sim.simulate import sample_times, simulate
 
 #: models per chunk of work handed to a worker (the job format bounds a chunk's memory)
@@ -62,6 +62,9 @@ def run_sweep(job: Job, out: OutputDir, options: RunOptions | None = None):
     out.write_text("sweep.csv", sweep_csv(table))
     if varies_body_phase(job):
         out.write_text("phase_offset.md", offset_markdown(table))
+    if axes := setting_axes(job.sweep.mixes(), job.sweep.vary):
+        out.write_text("settings.md", settings_markdown(table, *axes, job.info.title or job.name,
+                                                        fixed_words(job, run=True)))
     heatmaps = write_sweep_plots(out, job, table, variations) if job.plots.enabled else []
 
     summary = {"combinations": len(table), "workers": workers, "simulate_s": elapsed,
@@ -107,13 +110,17 @@ def write_sweep_plots(out: OutputDir, job: Job, table: list[dict],
     """Write the sweep's figures (:func:`mukade.report.sweep.sweep_figures`) as PNG and SVG;
     returns the heatmaps' PNG names."""
     from mukade.report import plots  # matplotlib: not in the sweep's workers
-    from mukade.report.sweep import offset_figure
-    heatmaps = []
+    from mukade.report.sweep import offset_figure, settings_figure
     if varies_body_phase(job):                 # speed against the offset, not per variation
         for fmt, data in plots.encode(offset_figure(table, job.info.duration)).items():
             out.write_bytes(f"phase_offset.{fmt}", data)
-        return heatmaps
-    mixes = job.sweep.mixes()
+        return []
+    if axes := setting_axes(job.sweep.mixes(), job.sweep.vary):   # one mix: over the two
+        fig = settings_figure(table, *axes, job.info.duration, fixed_words(job))
+        for fmt, data in plots.encode(fig).items():
+            out.write_bytes(f"heatmap.{fmt}", data)
+        return ["heatmap.png"]
+    mixes, heatmaps = job.sweep.mixes(), []
     grid = len({w for w, _ in mixes}) > 1 and len({u for _, u in mixes}) > 1
     for suffix, figs in job_sweep_figures(job, table, variations):
         for name, fig in figs.items():

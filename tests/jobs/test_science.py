@@ -1,13 +1,16 @@
-"""The science jobs: the phase-offset sweep and the model at the animal's scale."""
+"""The science jobs: the phase-offset sweep, the model at the animal's scale and the passive
+body's stiffness against the stepping frequency."""
 
 from __future__ import annotations
 
 import csv
+import json
 import math
 
 import pytest
 
 from mukade.analysis.metrics import run_metrics
+from mukade.analysis.sweep import best_along, setting_axes, settings_grid, trend
 from mukade.jobs.format.loader import load_job, resolve_job_path
 from mukade.jobs.runner.cli import main
 from mukade.jobs.runner.run import simulate_job
@@ -54,3 +57,50 @@ def test_a_sweep_of_one_walk_draws_its_line_and_no_heatmap(tmp_path):
                  "--set", "sweep.walk=[0.5]", "--set", "sweep.undulation=[0.0, 0.5, 1.0]"]) == 0
     assert (out / "lines.png").is_file() and (out / "lines.svg").is_file()
     assert not list(out.glob("heatmap*"))
+
+
+def test_the_stiffness_sweep_draws_one_heatmap_over_its_two_settings(tmp_path):
+    """jobs/science/stiffness.toml, briefly (1 s runs, 2 x 2 settings): the physics settings
+    reach the models, the heatmap is over the two settings (not over walk x undulation),
+    and settings.md names each frequency's fastest stiffness as sweep.csv has it."""
+    out = tmp_path / "st"
+    assert main(["simulate", "science/stiffness", "--out", str(out), "-q", "--set",
+                 "job.duration=1", "--set", "sweep.vary.gait.cycle_speed=[1.0, 4.0]", "--set",
+                 "sweep.vary.physics.body_stiffness=[1000.0, 1000000.0]"]) == 0
+    for name in ("heatmap.png", "heatmap.svg", "settings.md", "sweep.csv"):
+        assert (out / name).is_file(), name
+    assert not list(out.glob("heatmap_*")) and not list(out.glob("lines*"))
+    rows = list(csv.DictReader((out / "sweep.csv").open()))
+    assert len(rows) == 4 and {r["legs"] for r in rows} == {"physics"}
+    distance = {(float(r["gait.cycle_speed"]), float(r["physics.body_stiffness"])):
+                float(r["distance_m"]) for r in rows}
+    assert len(set(distance.values())) == 4                # every setting reached its model
+    text = (out / "settings.md").read_text()
+    assert "passive body, mu 0.6" in text
+    for c in (1.0, 4.0):
+        best = max((1000.0, 1e6), key=lambda k: distance[(c, k)])
+        assert f"| {c:g} | {best:g} | {distance[(c, best)]:.3f} |" in text
+    summary = json.loads((out / "sweep.json").read_text())
+    assert summary["heatmaps"] == ["heatmap.png"]
+    assert summary["axes"]["vary"] == {"gait.cycle_speed": [1.0, 4.0],
+                                       "physics.body_stiffness": [1000.0, 1e6]}
+
+
+def test_the_fastest_of_a_setting_and_how_it_moves():
+    """analysis.sweep's two-setting grid: each column's fastest value, the values tied with
+    it, and its trend, on a made-up table where the best y doubles with x."""
+    table = [{"x.a": x, "y.b": y, "distance_m": 10.0 * x - abs(y - 2 * x)}
+             for x in (1.0, 2.0, 4.0) for y in (1.0, 2.0, 3.0, 4.0, 8.0)]
+    assert setting_axes([(0.5, 0.5)], (("x.a", (1.0, 2.0)), ("y.b", (1.0, 2.0)))) == \
+        ("x.a", "y.b")
+    assert setting_axes([(0.5, 0.5), (1.0, 0.0)], (("x.a", (1.0, 2.0)), ("y.b", (1.0,)))) is None
+    assert setting_axes([(0.5, 0.5)], (("gait.legs", ("ik", "fk")), ("y.b", (1.0, 2.0)))) is None
+    columns = best_along(*settings_grid(table, "x.a", "y.b"))
+    assert [(c.x, c.best) for c in columns] == [(1.0, 2.0), (2.0, 4.0), (4.0, 8.0)]
+    assert columns[1].tied == (4.0,)
+    found = trend(columns)
+    assert found["word"] == "rises" and found["beyond_ties"]
+    assert found["log_slope"] == pytest.approx(1.0)
+    flat = trend(best_along(*settings_grid([dict(r, distance_m=-abs(r["y.b"] - 3))
+                                            for r in table], "x.a", "y.b")))
+    assert flat["word"] == "stays" and not flat["beyond_ties"]
