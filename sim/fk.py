@@ -142,14 +142,15 @@ def segment_lag(spec: ModelSpec) -> float:
     head to tail): ``gait.leg_waves`` waves along the body, or with ``MATCH_IK`` the lag of the
     IK controller on average: a follower runs as far behind as the head needs to travel one
     segment spacing along its path (and ``STATIONARY_LAG`` of a cycle for a model that does
-    not travel)."""
+    not travel); a ``direct`` wave (``gait.wave_direction``) has the same lag negated."""
     d = spec.dims
+    way = -1.0 if spec.gait.wave_direction == "direct" else 1.0
     if spec.gait.leg_waves != MATCH_IK:
-        return TWO_PI * float(spec.gait.leg_waves) / d.segments
+        return way * TWO_PI * float(spec.gait.leg_waves) / d.segments
     table = ArcTable(LeadPath(spec.gait_law(), d.hip_offset, d.leg_reach))
     if not table.moving:
-        return TWO_PI * STATIONARY_LAG
-    return TWO_PI * d.segment_spacing / table.cycle_length
+        return way * TWO_PI * STATIONARY_LAG
+    return way * TWO_PI * d.segment_spacing / table.cycle_length
 
 
 def _chain(phi: np.ndarray, spacing: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -73,6 +73,9 @@ FRICTIONS = ("dry", "viscous")
 BALANCES = ("force", "force_torque")
 #: ``GaitSettings.leg_waves`` that takes the FK lag from the IK controller's head path
 MATCH_IK = "match_ik"
+#: which way the leg wave travels: head to tail (the centipede's, the thesis') or tail to head
+#: (the millipede's)
+WAVE_DIRECTIONS = ("retrograde", "direct")
 
 
 @dataclass(frozen=True)
@@ -90,6 +93,8 @@ class GaitSettings:
     (the feet move and turn it).
     right_stride : FK only: the right legs' stride as a fraction of the left legs' (1: the
     thesis' symmetric gait; less turns the body to the right under 'force_torque').
+    wave_direction : FK and physics only: 'retrograde' (the leg wave runs head to tail, as
+    ``leg_waves`` says) or 'direct' (the same lag the other way: tail to head).
     """
 
     cycle_speed: float = 2.0
@@ -101,6 +106,7 @@ class GaitSettings:
     friction: str = "dry"
     balance: str = "force"
     right_stride: float = 1.0
+    wave_direction: str = "retrograde"
 
 
 @dataclass(frozen=True)

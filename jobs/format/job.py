@@ -13,7 +13,7 @@ from typing import Any
 
 from mukade.files import json_safe
 from mukade.sim.fk import swing_problem
-from mukade.sim.model import PYRAMID_FRICTION, FKSettings, IKSettings, ModelSpec
+from mukade.sim.model import MATCH_IK, PYRAMID_FRICTION, FKSettings, IKSettings, ModelSpec
 
 from .schema import Problems, join, keys_of, read_section, setting_text, show, unknown_keys
 from .spec import (
@@ -271,7 +271,7 @@ def _model_checks(job: Job, problems: Problems) -> None:
         why = gait_problem(m.gait)
         if why and gait_at not in reported:
             reported.add(gait_at)
-            problems.add(join(gait_at, "right_stride"), why)
+            problems.add(join(gait_at, why.split()[0]), why)      # the key it names first
         physics_at = "physics" if m.physics == job.physics else join(join("models", i),
                                                                       "physics")
         why = physics_problem(m)
@@ -281,7 +281,7 @@ def _model_checks(job: Job, problems: Problems) -> None:
     if job.sweep is not None:
         why = next((w for m in job.sweep_models() if (w := gait_problem(m.gait))), None)
         if why:
-            problems.add("sweep.vary" if job.sweep.vary else "gait.right_stride", why)
+            problems.add("sweep.vary" if job.sweep.vary else f"gait.{why.split()[0]}", why)
         why = next((w for m in job.sweep_models() if (w := physics_problem(m))), None)
         if why:
             problems.add("sweep.vary" if job.sweep.vary else "physics.friction", why)
@@ -320,11 +320,19 @@ def leg_problem(gait: Gait, body: Body) -> str | None:
 
 
 def gait_problem(gait: Gait) -> str | None:
-    """Why a model's gait settings do not go together, or None: a shortened stride needs FK
-    legs."""
+    """Why a model's gait settings do not go together, or None: a shortened stride and a
+    direct wave need FK or physics legs; a direct wave counts its leg waves positive. Each
+    message begins with the key it is about."""
     if gait.legs == "ik" and gait.right_stride != 1.0:
         return (f"right_stride {gait.right_stride:g} with IK legs, whose feet stand on the "
                 "head's footholds; expected 1, or legs = \"fk\"")
+    if gait.legs == "ik" and gait.wave_direction == "direct":
+        return ("wave_direction \"direct\" with IK legs, whose followers step on the head's "
+                "footholds, so that their wave runs head to tail; expected \"retrograde\", or "
+                "legs = \"fk\" or \"physics\"")
+    if gait.wave_direction == "direct" and gait.leg_waves != MATCH_IK and gait.leg_waves < 0:
+        return (f"leg_waves {gait.leg_waves:g} with wave_direction \"direct\", which sets the "
+                "direction itself; expected a positive number of waves")
     return None
 
 

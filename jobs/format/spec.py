@@ -21,6 +21,7 @@ from mukade.sim.model import (
     FRICTIONS,
     LEG_CONTROLLERS,
     MATCH_IK,
+    WAVE_DIRECTIONS,
     Dimensions,
     FKSettings,
     GaitSettings,
@@ -125,6 +126,12 @@ class Gait:
                               doc="`fk` only: the right legs' stride as a fraction of the left "
                               "legs' (1: symmetric); below 1 a body under `force_torque` "
                               "turns right")
+    wave_direction: str = choice("retrograde", WAVE_DIRECTIONS,
+                                 doc="`fk` and `physics` only: which way the leg wave travels; "
+                                 "`retrograde`, head to tail (the centipede's and the thesis'); "
+                                 "`direct`, tail to head (the millipede's), the same lag the "
+                                 "other way. IK legs cannot: their followers step on the "
+                                 "head's footholds, so their wave always runs head to tail")
 
     def settings(self) -> GaitSettings:
         return GaitSettings(cycle_speed=self.cycle_speed,
@@ -132,7 +139,8 @@ class Gait:
                             swing_height=self.swing_height, legs=self.legs,
                             body_phase=self.body_phase, leg_waves=self.leg_waves,
                             friction=self.friction, balance=self.balance,
-                            right_stride=self.right_stride)
+                            right_stride=self.right_stride,
+                            wave_direction=self.wave_direction)
 
 
 _D = Dimensions()

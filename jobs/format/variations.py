@@ -15,7 +15,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from mukade.sim import fk
-from mukade.sim.model import CONES, MATCH_IK
+from mukade.sim.model import CONES, MATCH_IK, WAVE_DIRECTIONS
 
 from .job import FRAME_TOLERANCE, Job, gait_problem, leg_problem, physics_problem
 
@@ -115,6 +115,8 @@ SETTINGS = (
             _other("gait.balance", ("force", "force_torque"))),
     Setting("gait.leg_waves", "choice", DRIVEN, "value", _fixed(1.0, 2.0),
             label="gait.leg_waves, one for all"),
+    Setting("gait.wave_direction", "choice", DRIVEN, "value",
+            _other("gait.wave_direction", WAVE_DIRECTIONS)),
     Setting("physics.body", "choice", PHYSICS, "value",
             _other("physics.body", ("driven", "passive"))),
     Setting("physics.cone", "choice", PHYSICS, "value", _other("physics.cone", CONES)),

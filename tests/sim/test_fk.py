@@ -164,6 +164,30 @@ def test_leg_waves_travel_head_to_tail_by_default_and_can_be_reversed():
     assert waves == pytest.approx(-2.0, rel=0.01)
 
 
+@pytest.mark.parametrize("legs", ["fk", "physics"])
+def test_a_direct_wave_runs_tail_to_head_with_the_retrograde_lag_negated(legs):
+    """gait.wave_direction = "direct" (the millipede's): the measured leg wave runs tail to
+    head, as many waves along the body as the retrograde gait's (its lag matched to IK; to
+    1 %, and 5 % for the physics servos that take the FK angles)."""
+    specs = [ModelSpec(w, 0.5, 0.5, gait=GaitSettings(legs=legs, wave_direction=w))
+             for w in ("retrograde", "direct")]
+    rows = run_metrics(simulate(specs, sample_times(2.0, 30), 30)).models
+    assert [r.leg_wave_direction for r in rows] == ["head to tail", "tail to head"]
+    # (physics: measured on the feet's contacts, whose touch-downs the forces decide)
+    assert rows[1].leg_waves == pytest.approx(-rows[0].leg_waves,
+                                              rel=0.01 if legs == "fk" else 0.05)
+
+
+def test_a_direct_wave_is_refused_for_ik_legs_and_counts_its_waves_positive(tiny_job, capsys):
+    from mukade.jobs.runner.cli import main
+    assert main(["simulate", str(tiny_job("gait.wave_direction=direct")), "-q"]) == 2
+    said = capsys.readouterr().err
+    assert "gait.wave_direction: wave_direction \"direct\" with IK legs" in said
+    assert main(["simulate", str(tiny_job("gait.wave_direction=direct", "gait.legs=fk",
+                                          "gait.leg_waves=-1")), "-q"]) == 2
+    assert "gait.leg_waves: leg_waves -1 with wave_direction" in capsys.readouterr().err
+
+
 def test_one_segment_with_fk_legs_is_the_thesis_head():
     """A lone segment pivots exactly about its stance foot (eq. 3.6), like the IK head."""
     dims = Dimensions(segments=1)
