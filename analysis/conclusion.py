@@ -53,14 +53,6 @@ class Conclusion:
         """The fastest model's label where its lead counts as a win; None for a tie."""
         return None if self.tied else self.order[0]
 
-    def text(self) -> str:
-        """In words: 'D (lead 0.39 m)' or 'tie: D, B (lead 0.005 m, under 0.43 m)'."""
-        if not self.tied:
-            lead = f" (lead {self.lead_m:.3g} m)" if len(self.order) > 1 else ""
-            return f"{self.order[0]}{lead}"
-        return (f"tie: {', '.join(self.tied)} (lead {self.lead_m:.3g} m, under "
-                f"{self.tolerance_m:.3g} m)")
-
 
 def conclude(labels: Sequence[str], distances: Sequence[float]) -> Conclusion:
     """The :class:`Conclusion` of models ``labels`` that went ``distances`` metres."""

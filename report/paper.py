@@ -11,10 +11,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from mukade.analysis.conclusion import Conclusion
 from mukade.analysis.metrics import head_contacts
 
 from . import plots
-from .tables import markdown_table, markdown_text
+from .tables import fastest_text, markdown_table, markdown_text
 
 #: the figures of the gait and the method, drawn from the trajectory (:func:`method_figures`)
 METHOD_FIGURES = ("2.2", "2.3", "2.4", "3.3", "3.4")
@@ -112,7 +113,7 @@ def paper_table(number: str, title: str, duration: float, labels: list[str],
              *markdown_table(["model", *(markdown_text(x) for x in labels)], rows), "",
              f"- The thesis: {said}."]
     for legs, data in found.items():
-        lines.append(f"- {legs.upper()} legs: {conclusion_text(data['baseline'])}.")
+        lines.append(f"- {legs.upper()} legs: {fastest_text(conclusion_of(data['baseline']))}.")
     lines += ["", "**How far each conclusion holds** (`mukade robustness`: each setting "
               "changed on its own, every model alike; the values over which the fastest "
               "model stays the fastest):", ""]
@@ -141,13 +142,11 @@ def number_text(value) -> str:
     return "" if value is None else f"{value:.3f}"
 
 
-def conclusion_text(base: dict) -> str:
-    """robustness.json's baseline in words: 'D (lead 2.62 m)' or 'a tie: D and B (...)'."""
-    if base["tied"]:
-        names = [markdown_text(x) for x in base["tied"]]
-        return (f"a tie: {', '.join(names[:-1])} and {names[-1]} ({names[0]} leads by "
-                f"{base['lead_m']:.3g} m, under the {base['tolerance_m']:.3g} m a win needs)")
-    return f"{markdown_text(base['order'][0])} fastest (lead {base['lead_m']:.3g} m)"
+def conclusion_of(base: dict) -> Conclusion:
+    """robustness.json's baseline as the :class:`Conclusion` it was written from."""
+    return Conclusion(order=tuple(base["order"]), distances=tuple(base["distances_m"]),
+                      lead_m=base["lead_m"], tolerance_m=base["tolerance_m"],
+                      tied=tuple(base["tied"]))
 
 
 def holds_text(s: dict | None) -> str:

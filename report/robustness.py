@@ -12,7 +12,7 @@ from collections.abc import Sequence
 from mukade.analysis.conclusion import TIE_RELATIVE
 from mukade.analysis.robustness import Robustness, SettingSummary, Trial
 
-from .tables import csv_table, markdown_table, markdown_text, number
+from .tables import csv_table, fastest_text, markdown_table, markdown_text, number
 
 
 def value_text(value, scale: str = "value") -> str:
@@ -77,7 +77,7 @@ def robustness_markdown(r: Robustness, title: str, skipped: Sequence[str], legs:
                        zip(b.order, b.distances))
     lines = [f"# Robustness: {markdown_text(title)}", "",
              f"Legs: {markdown_text(legs)}. Ordering as the job is: {order}.", "",
-             f"Conclusion: {markdown_text(b.text())}. The winner's margin is its lead over the "
+             f"Conclusion: {fastest_text(b)}. The winner's margin is its lead over the "
              "best of the others (negative: it lost); the whole order holds where every "
              "neighbour of the job's order keeps its place; 'ties' counts the trials whose "
              "lead, either way, is within the tolerance a win needs.", "",

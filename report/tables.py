@@ -10,7 +10,7 @@ import math
 import re
 from collections.abc import Iterable, Sequence
 
-from mukade.analysis.conclusion import TIE_RELATIVE
+from mukade.analysis.conclusion import TIE_RELATIVE, Conclusion
 from mukade.analysis.metrics import RunMetrics, controller_pairs
 
 
@@ -63,11 +63,11 @@ def distances_csv(metrics: RunMetrics, paper: dict[str, float]) -> str:
          for r in metrics.models))
 
 
-def fastest_text(metrics: RunMetrics, text=markdown_text) -> str:
-    """'D (lead 2.62 m)', or 'a tie: D and B (D leads by 0.005 m, under the 0.108 m a win
-    needs)' (:class:`mukade.analysis.conclusion.Conclusion`); labels through ``text``
+def fastest_text(c: Conclusion, text=markdown_text) -> str:
+    """A conclusion in words, wherever mukade says one (distances.md, the terminal,
+    robustness.md, the paper's tables): 'D (lead 2.62 m)', or 'a tie: D and B (D leads by
+    0.005 m, under the 0.108 m a win needs: 0.2 % of the distance)'; labels through ``text``
     (markdown's escaping; ``str`` for the terminal)."""
-    c = metrics.conclusion
     if not c.tied:
         lead = f" (lead {c.lead_m:.3g} m)" if len(c.order) > 1 else ""
         return f"{text(c.order[0])}{lead}"
@@ -97,7 +97,7 @@ def distances_markdown(metrics: RunMetrics, paper: dict[str, float], title: str,
         body.append(["thesis (m)", *(number(paper.get(r.label)) for r in rows)])
     lines = [f"**{markdown_text(title)}** (after {metrics.duration_s:g} s)", "",
              *markdown_table(["model", *(markdown_text(r.label) for r in rows)], body),
-             "", f"Fastest: {fastest_text(metrics)}.", ""]
+             "", f"Fastest: {fastest_text(metrics.conclusion)}.", ""]
     pairs = controller_pairs(rows)
     if pairs:
         lines += ["**IK and FK legs, mix by mix**", ""]
@@ -134,7 +134,7 @@ def summary_table(metrics: RunMetrics) -> str:
                      f"{number(r.mean_stance_slip_m, '.2g', '-'):>9}"
                      f"{number(r.footfall_error_mean_m, '.2g', '-'):>12}{spacing:>14}"
                      f"{number(r.ik_residual_max_m, '.1e', '-'):>11}")
-    lines.append(f"fastest: {fastest_text(metrics, str)}")
+    lines.append(f"fastest: {fastest_text(metrics.conclusion, str)}")
     return "\n".join(lines)
 
 
