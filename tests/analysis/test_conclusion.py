@@ -16,6 +16,7 @@ from mukade.analysis.conclusion import (
     tie_tolerance,
 )
 from mukade.analysis.robustness import Trial, summarise
+from mukade.report.tables import fastest_text  # the one wording of a conclusion
 
 
 def test_a_lead_within_the_tolerance_is_a_tie_and_names_the_tied_models():
@@ -25,7 +26,6 @@ def test_a_lead_within_the_tolerance_is_a_tie_and_names_the_tied_models():
     assert c.lead_m == pytest.approx(0.005)
     assert c.tolerance_m == pytest.approx(TIE_RELATIVE * 54.242)
     assert c.tied == ("D", "B") and c.winner is None
-    from mukade.report.tables import fastest_text        # the one wording of a conclusion
     assert fastest_text(c, str).startswith("a tie: D and B (D leads by 0.005 m, under the")
     assert fastest_text(conclude(["A", "D"], [40.0, 58.0]), str) == "D (lead 18 m)"
 
