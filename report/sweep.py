@@ -183,11 +183,11 @@ def settings_markdown(table: list[dict], x_path: str, y_path: str, heading: str,
                         f"{near.min():g} to {near.max():g}"])
     found = trend(columns)
     x_name, y_name = x_path.split(".")[1], y_path.split(".")[1]
-    words = {"rises": f"rises with {x_name}", "falls": f"falls as {x_name} rises",
-             "stays": "", "not monotonic": f"does not move one way with {x_name}"}[found["word"]]
     if found["word"] == "stays":
         sentence = f"The fastest {y_name} is {columns[0].best:g} at every {x_name}"
     else:
+        words = {"rises": f"rises with {x_name}", "falls": f"falls as {x_name} rises",
+                 "not monotonic": f"does not move one way with {x_name}"}[found["word"]]
         sentence = (f"The fastest {y_name} {words}, from {columns[0].best:g} at {x_name} "
                     f"{columns[0].x:g} to {columns[-1].best:g} at {columns[-1].x:g}; the first "
                     f"and last {x_name}'s tie bands "

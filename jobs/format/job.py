@@ -86,6 +86,11 @@ class Job:
                           physics=(m.physics or self.physics).settings())
                 for i, m in enumerate(entries)]
 
+    @property
+    def has_physics(self) -> bool:
+        """Whether any of its models has physics legs (each of its runs takes seconds)."""
+        return any(m.gait.legs == "physics" for m in self.models)
+
     def sweep_models(self) -> list[ModelEntry]:
         """One model per combination of the sweep, in the order of the sweep's table."""
         out = []
@@ -250,8 +255,9 @@ def _model_checks(job: Job, problems: Problems) -> None:
     """Each model's (and each sweep combination's) legs, gait and physics: settings that are
     each valid but do not go together, each problem reported once."""
     reported = set()
+    entries = job.sweep_models() if job.sweep is not None else []
     if job.sweep is not None:
-        for entry in {(m.gait, m.body): m for m in job.sweep_models()}.values():
+        for entry in {(m.gait, m.body): m for m in entries}.values():
             why = leg_problem(entry.gait, entry.body)
             if why and "sweep" not in reported:
                 reported.add("sweep")
@@ -279,10 +285,10 @@ def _model_checks(job: Job, problems: Problems) -> None:
             reported.add(physics_at)
             problems.add(join(physics_at, "friction"), why)
     if job.sweep is not None:
-        why = next((w for m in job.sweep_models() if (w := gait_problem(m.gait))), None)
+        why = next((w for m in entries if (w := gait_problem(m.gait))), None)
         if why:
             problems.add("sweep.vary" if job.sweep.vary else f"gait.{why.split()[0]}", why)
-        why = next((w for m in job.sweep_models() if (w := physics_problem(m))), None)
+        why = next((w for m in entries if (w := physics_problem(m))), None)
         if why:
             problems.add("sweep.vary" if job.sweep.vary else "physics.friction", why)
 

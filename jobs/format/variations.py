@@ -56,15 +56,11 @@ def _other(path: str, options: tuple[str, ...]) -> Callable[[Job], tuple]:
                              if o not in {getattr(getattr(m, section), key) for m in job.models})
 
 
-def has_physics(job: Job) -> bool:
-    return any(m.gait.legs == "physics" for m in job.models)
-
-
 def _coarse(fine: Callable[[Job], tuple], *values) -> Callable[[Job], tuple]:
     """``fine``'s values, or ``values`` for a job with physics legs (a physics trial takes
     some 2.5 s a model: a few values either side of the job's own keep its robustness run to
     minutes)."""
-    return lambda job: values if has_physics(job) else fine(job)
+    return lambda job: values if job.has_physics else fine(job)
 
 
 def _other_legs(job: Job) -> tuple:

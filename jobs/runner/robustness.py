@@ -49,7 +49,7 @@ def robustness(job: Job, options: RunOptions | None = None
     items = [(job.info.duration, job.info.fps, tuple(job.model_specs()))]
     items += [(j.info.duration, j.info.fps, tuple(j.model_specs())) for _, _, j in plan]
     found: list[tuple[float, ...]] = []       # (a physics trial takes seconds: one a chunk)
-    most = 1 if any(m.gait.legs == "physics" for m in job.models) else TRIALS_PER_CHUNK
+    most = 1 if job.has_physics else TRIALS_PER_CHUNK
     for chunk in run_chunks(TrialWorker, None, items, options, most=most,
                             inline=True, name=lambda item: "a trial of the robustness run"):
         found += chunk
