@@ -67,14 +67,20 @@ def _decode(path: Path, fmt) -> tuple[np.ndarray | None, str]:
         inp.close()
 
 
+#: the pixel types written: numpy's -> OpenImageIO's (float32 is half in an EXR unless kept
+#: whole, see :func:`write_image`)
+PIXEL_TYPES = {np.dtype(np.uint8): "UINT8", np.dtype(np.uint16): "UINT16",
+               np.dtype(np.float16): "HALF", np.dtype(np.float32): "FLOAT"}
+
+
 def _decodes_to(expected: np.ndarray):
     """A check for :func:`mukade.files.finish`: the file decodes to ``expected``."""
     def check(path: Path) -> str | None:
-        got, why = _decode(path, oiio.UINT8 if expected.dtype == np.uint8 else oiio.HALF)
+        got, why = _decode(path, getattr(oiio, PIXEL_TYPES[expected.dtype]))
         if got is None:
             first = (why.strip().splitlines() or ["cut short"])[0]
             return f"the file written does not decode ({first}; is the disk full?)"
-        if got.shape != expected.shape or not np.array_equal(got, expected):
+        if got.shape != expected.shape or not np.array_equal(got, expected, equal_nan=True):
             return "the file written does not hold the pixels meant (is the disk full?)"
         return None
     return check
@@ -82,8 +88,11 @@ def _decodes_to(expected: np.ndarray):
 
 def write_image(path: Path, pixels: np.ndarray, fileformat: str | None = None,
                 attributes: dict | None = None, tmp_folder: Path | None = None,
-                make_folder: bool = True, on_verified=None, place=None) -> tuple[int, str]:
-    """Write (H, W, C) ``pixels`` (uint8 -> 8-bit, float -> half for EXR) with metadata
+                make_folder: bool = True, on_verified=None, place=None,
+                channels: tuple[str, ...] | None = None, whole: bool = False
+                ) -> tuple[int, str]:
+    """Write (H, W, C) ``pixels`` (uint8 -> 8-bit, uint16 -> 16-bit, float -> half for EXR, or
+    32-bit float if ``whole``), its channels named ``channels`` if given, with metadata
     ``attributes`` (name -> value, see :func:`_attribute`). The file gets its name only once
     it is on the disk and decodes to exactly these pixels (:func:`mukade.files.finish`);
     returns (size, SHA-256). The temporary goes into ``tmp_folder`` (a run's state folder)
@@ -103,8 +112,12 @@ def write_image(path: Path, pixels: np.ndarray, fileformat: str | None = None,
     pixels = np.ascontiguousarray(pixels)
     buf = oiio.ImageBuf(pixels)
     exr = fmt == "exr"
-    dtype = oiio.HALF if exr else oiio.UINT8
+    kept = (np.float32 if whole else np.float16) if exr else \
+        (np.uint16 if pixels.dtype == np.uint16 else np.uint8)
+    dtype = getattr(oiio, PIXEL_TYPES[np.dtype(kept)])
     spec = buf.specmod()
+    if channels is not None:
+        spec.channelnames = tuple(channels)
     if exr:
         spec.attribute("compression", "zip")
         spec.attribute("DateTime", "")        # no date: the same pixels, the same bytes
@@ -116,7 +129,7 @@ def write_image(path: Path, pixels: np.ndarray, fileformat: str | None = None,
         spec.attribute("png:filter", PNG_FILTER_NONE)
     for name, value in (attributes or {}).items():
         _attribute(spec, name, value)
-    expected = pixels.astype(np.float16 if exr else np.uint8, copy=False)
+    expected = pixels.astype(kept, copy=False)
     writing.append(tmp)
     try:
         if not buf.write(program_path(tmp), dtype):

@@ -16,16 +16,23 @@ coordinates follow OpenCV's (x right, y down, z along the view), so that ``intri
 ``extrinsics`` are the matrices a tracker's calibration takes: a point at camera
 coordinates (x, y, z) lands on pixel (fx x / z + cx, fy y / z + cy), pixel (0, 0) the top
 left pixel's corner, as :meth:`mukade.scene.camera.Camera.project` puts it.
+
+Parts, for masks and visibility: each model's segments (``segmentNN``, the head's shell
+being segment 0's) and legs (``segmentNN_SIDE``), numbered through all models from 1 by
+:class:`PartIds` (0: no model, the ground or the sky). A keypoint belongs to its segment or
+its leg; a hip (``L0``) to both, as it is where the leg meets the segment.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
 from mukade.sim.trajectory import Trajectory
 
 from .camera import Camera
-from .pose import leg_points, model_dimensions, segment_axes
+from .pose import SceneMesh, leg_points, model_dimensions, segment_axes
 from .templates import body_ends
 
 SIDES = ("left", "right")
@@ -51,6 +58,69 @@ def skeleton(segments: int) -> list[tuple[int, int]]:
             leg = [f"segment{i:02d}"] + [f"segment{i:02d}_{side}_{j}" for j in JOINTS]
             edges += [(index[a], index[b]) for a, b in zip(leg, leg[1:])]
     return edges
+
+
+def part_names(segments: int) -> list[str]:
+    """A model's parts in their order: the segments, then the legs (segment by segment, left
+    before right), as the meshes' ``parts`` number them."""
+    return [f"segment{i:02d}" for i in range(segments)] + [
+        f"segment{i:02d}_{side}" for i in range(segments) for side in SIDES]
+
+
+def keypoint_parts(segments: int) -> np.ndarray:
+    """(K, 2) the parts (indices into :func:`part_names`) each keypoint belongs to, -1 where
+    it belongs to one only."""
+    n = segments
+    own = [(0, -1), (n - 1, -1)] + [(i, -1) for i in range(n)]
+    for i in range(n):
+        for s in range(len(SIDES)):
+            leg = n + 2 * i + s
+            own += [(leg, i)] + [(leg, -1)] * (len(JOINTS) - 1)
+    return np.array(own, dtype=np.int64)
+
+
+@dataclass(frozen=True)
+class PartIds:
+    """The ID of every part of every model in masks: model ``m``'s parts are ``first[m]``
+    onwards, in :func:`part_names` order; 0 is no model."""
+
+    segments: tuple[int, ...]
+
+    @property
+    def first(self) -> np.ndarray:
+        return 1 + np.concatenate([[0], np.cumsum([3 * n for n in self.segments])[:-1]])
+
+    @property
+    def count(self) -> int:
+        """Every ID there is, 0 included."""
+        return 1 + 3 * sum(self.segments)
+
+    def of_faces(self, mesh: SceneMesh) -> np.ndarray:
+        """(T,) the part ID of each face of a scene mesh (0 for the ground and its lines)."""
+        if mesh.parts is None or mesh.model < 0:
+            return np.zeros(len(mesh.faces), np.uint16)
+        return (self.first[mesh.model] + mesh.parts).astype(np.uint16)
+
+    def models(self) -> np.ndarray:
+        """(count,) the instance ID (model + 1; 0 none) of each part ID."""
+        out = np.zeros(self.count, np.uint16)
+        for m, (start, n) in enumerate(zip(self.first, self.segments)):
+            out[start:start + 3 * n] = m + 1
+        return out
+
+    def of_keypoints(self, m: int) -> np.ndarray:
+        """(K, 2) the part IDs each of model ``m``'s keypoints belongs to (0: none)."""
+        own = keypoint_parts(self.segments[m])
+        return np.where(own >= 0, self.first[m] + own, 0).astype(np.uint16)
+
+    def legend(self, labels) -> list[dict]:
+        """Every part ID with its model, the model's label and the part's name and kind."""
+        rows = [{"id": 0, "model": None, "label": None, "part": "none", "kind": "background"}]
+        for m, (start, n) in enumerate(zip(self.first, self.segments)):
+            for k, name in enumerate(part_names(n)):
+                rows.append({"id": int(start + k), "model": m, "label": str(labels[m]),
+                             "part": name, "kind": "body" if k < n else "leg"})
+        return rows
 
 
 def keypoints_world(traj: Trajectory, m: int, f: int) -> np.ndarray:

@@ -34,6 +34,9 @@ class SceneMesh:
     vertex_count: int
     colour: tuple[float, float, float] | None = None
     vertices: np.ndarray | None = None
+    #: (T,) each face's part within its model (:func:`mukade.scene.keypoints.part_names`:
+    #: the segments, then the legs); None for a mesh of no model
+    parts: np.ndarray | None = None
 
 
 def model_dimensions(traj: Trajectory, m: int) -> Dimensions:
@@ -117,6 +120,15 @@ class _GroupPoser:
             _stack_faces(p.bone.faces, bones, vb),
             _stack_faces(p.ball.faces, bones, vj, start=bones * vb)]).astype(np.int32)
         self.legs_count = bones * (vb + vj)
+        # each face's part: the head is segment 0's; a leg's bones and balls are its own
+        # (bone or ball k of the leg of segment i, side s is number (2 i + s) 3 + joint)
+        fb, fj = len(p.bone.faces), len(p.ball.faces)
+        self.body_parts = np.concatenate([np.zeros(len(p.head.faces), np.int32),
+                                          np.repeat(np.arange(n, dtype=np.int32),
+                                                    len(p.segment.faces))])
+        leg_of_bone = np.arange(bones, dtype=np.int32) // 3
+        self.legs_parts = n + np.concatenate([np.repeat(leg_of_bone, fb),
+                                              np.repeat(leg_of_bone, fj)])
         self.bone_radius = np.array(p.bone_radius)[:, None]               # per bone
         self.joint_radius = np.array(p.joint_radius)[:, None, None]
         self.up = np.broadcast_to(UP, (len(models), n, 3))
@@ -169,9 +181,9 @@ class Poser:
         for m in range(traj.models):
             group = group_of[m]
             self.meshes.append(SceneMesh(f"{m}.body", m, "body", group.body_faces,
-                                         group.body_count))
+                                         group.body_count, parts=group.body_parts))
             self.meshes.append(SceneMesh(f"{m}.legs", m, "legs", group.legs_faces,
-                                         group.legs_count))
+                                         group.legs_count, parts=group.legs_parts))
 
     def pose(self, f: int) -> dict[str, np.ndarray]:
         """{mesh name: (V, 3) float32 world vertices} at sample ``f``."""

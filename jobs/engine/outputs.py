@@ -82,7 +82,8 @@ def to_json(value: Any) -> bytes:
 
 
 #: the folders a run writes into; none of them may be a link that leads out of the run's folder
-SUBFOLDERS = ("frames", "stills", "raw", "meshes", "plots", "best", STATE_DIR)
+SUBFOLDERS = ("frames", "stills", "raw", "meshes", "plots", "best", "annotations", "masks",
+              "depth", "dlc", STATE_DIR)
 #: the record of what mukade wrote in a run's folder (in its state folder), one JSON line a
 #: file, ``{"path", "bytes", "sha256"}``, appended before the file gets its name; each worker
 #: process appends to a record of its own (``files-HOST-PID.jsonl``: one writer a file, also

@@ -26,6 +26,7 @@ from .spec import (
     IK,
     SECTIONS,
     SWEEP_CHUNK,
+    Annotations,
     Body,
     CameraSettings,
     Export,
@@ -71,6 +72,7 @@ class Job:
     video: Video
     plots: Plots
     export: Export
+    annotations: Annotations
     models: tuple[ModelEntry, ...]
     sweep: Sweep | None = None
     source: str | None = None
@@ -270,6 +272,14 @@ def _cross_checks(job: Job, problems: Problems) -> None:
                      'render.sampling = "uniform"')
     _model_checks(job, problems)
     _world_checks(job, problems)
+    if job.annotations.enabled:
+        if not job.render.frames:
+            problems.add("render.frames", "false, but annotations label the frames; expected "
+                         "true with annotations.enabled")
+        if job.render.labels:
+            problems.add("render.labels", "true, but the overlay's text would cover the "
+                         "annotated bodies; expected false with annotations.enabled "
+                         "(--annotate sets both)")
 
 
 #: the tightest bend of a course, in leg spans (``hip_offset + leg_reach``) of its widest model

@@ -395,6 +395,23 @@ class Plots:
                          "and line plot)")
 
 
+@dataclass(frozen=True)
+class Annotations:
+    enabled: bool = flag(False, doc="ground truth for pose trackers with every frame: "
+                         "`annotations/frame_NNNNN.json` (keypoints in pixels, camera and world "
+                         "coordinates with their visibility, stance flags, boxes, camera), "
+                         "`masks/` (16-bit part and instance IDs) and the formats below; needs "
+                         "`render.frames` and no `render.labels`; `--annotate`")
+    depth: bool = flag(True, doc="also `depth/depth_NNNNN.exr`: metres along the view (OpenCV's "
+                       "z), 32-bit float, infinite where a pixel shows the sky")
+    coco: bool = flag(True, doc="`annotations/coco.json`: COCO keypoints (one category per "
+                      "body plan, RLE masks, boxes, the skeleton)")
+    dlc: bool = flag(True, doc="`dlc/`: a multi-animal DeepLabCut project (`config.yaml`, "
+                     "`labeled-data/video/CollectedData_mukade.csv` and the frames)")
+    sleap: bool = flag(True, doc="`annotations/labels.slp`: SLEAP labels (sleap-io) of the "
+                       "frames")
+
+
 MESH_FORMATS = ("none", "glb", "ply")
 
 
@@ -472,4 +489,4 @@ class Sweep:
 SECTIONS = {"job": JobInfo, "gait": Gait, "body": Body, "ik": IK, "fk": FK, "physics": Physics,
             "path": Path, "ground": Ground, "lanes": Lanes,
             "render": Render, "camera": CameraSettings, "stills": Stills, "video": Video,
-            "plots": Plots, "export": Export}
+            "plots": Plots, "export": Export, "annotations": Annotations}

@@ -79,6 +79,8 @@ def _overrides(args) -> list[str]:
         extra.append(f"export.meshes={args.export_meshes}")
     if getattr(args, "export_animation", False):
         extra.append("export.animation=true")
+    if getattr(args, "annotate", False):
+        extra += ["annotations.enabled=true", "render.labels=false"]
     return extra
 
 
@@ -321,6 +323,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="render preset (same as --set render.quality=...)")
     p.add_argument("--force", action="store_true",
                    help="render every frame again, even those an earlier run finished")
+    p.add_argument("--annotate", action="store_true",
+                   help="ground truth for pose trackers with every frame, in COCO, "
+                   "DeepLabCut and SLEAP (annotations.enabled=true, render.labels=false)")
     return parser
 
 

@@ -20,18 +20,25 @@ from pathlib import Path
 import numpy as np
 
 from mukade.errors import INTERRUPTED, TERMINATED, MukadeError, Terminated
-from mukade.files import HeldFolders
+from mukade.files import HeldFolders, write_bytes
 from mukade.jobs.engine.executors import RunOptions, run_chunks
 from mukade.jobs.engine.ledger import FrameLedger
-from mukade.jobs.engine.outputs import STATE_DIR, OutputDir, tmp_folder_of, worker_recorder
+from mukade.jobs.engine.outputs import (
+    STATE_DIR,
+    OutputDir,
+    tmp_folder_of,
+    worker_recorder,
+)
 from mukade.jobs.engine.progress import Progress
 from mukade.jobs.engine.provenance import package_versions, source_key
 from mukade.jobs.format.job import Job, still_frame
 from mukade.render import backend, composite
+from mukade.render.annotate import Annotator, truth_contents, truth_files
 from mukade.render.images import read_image, remove_partial, write_image
 from mukade.render.pipeline import FramePipeline, exr_metadata
 from mukade.render.renderer import square_spp
 from mukade.render.video import VideoWriter
+from mukade.report import trackers
 from mukade.scene.export import frame_mesh_bytes, frame_parts, scene_animation
 from mukade.scene.frames import Scene, SceneSettings
 from mukade.scene.gltf import trajectory_tokens
@@ -42,7 +49,8 @@ THUMB_WIDTH = 240
 FRAMES_PER_CHUNK = 12
 #: the job's settings that do not change a frame's pixels
 NOT_PIXELS = {"job": ("name", "title"), "render": ("frames", "keep_exr"),
-              "stills": None, "video": None, "plots": None, "export": None}
+              "stills": None, "video": None, "plots": None, "export": None,
+              "annotations": None}
 #: the packages whose source decides a frame's pixels, and the libraries that do
 PIXEL_PACKAGES = ("mukade.sim", "mukade.scene", "mukade.render", "mukade.jobs.format")
 PIXEL_LIBRARIES = ("mitsuba", "drjit", "numpy", "OpenImageIO", "trimesh")
@@ -157,6 +165,8 @@ class RenderPlan:
     primary: dict | None = None        # sample -> path (under out_root) of its display image
     raw: bool = False                  # also keep the linear render as raw/frame_NNNNN.exr
     folders: dict | None = None        # the run's folders (relative) -> their inodes
+    truth: bool = False                # annotations: ground truth for trackers
+    depth: bool = False                # with depth images
 
 
 class FrameWorker:
@@ -168,6 +178,8 @@ class FrameWorker:
         self.pipeline = job_pipeline(plan.job, plan.traj, plan.variant, plan.width,
                                      plan.height, plan.spp, threads=1, sampling=plan.sampling)
         self.folders = HeldFolders(Path(plan.out_root), plan.folders)
+        self.annotator = (Annotator(self.pipeline.renderer, self.pipeline.scene)
+                          if plan.truth else None)
 
     @staticmethod
     def on_stop() -> None:
@@ -179,28 +191,36 @@ class FrameWorker:
         that vanished is an error, never made again) through the run's own temporaries."""
         out = []
         plan = self.plan
-        root = Path(plan.out_root)
-        tmp = tmp_folder_of(root)
         for f in frames:
             linear, display, stages = self.pipeline.timed(f)
             t0 = time.perf_counter()
             written = {}
             if plan.raw:
                 name = f"raw/{frame_name(f, 'exr')}"
-                written[name] = write_image(root / name, linear, tmp_folder=tmp,
-                                            make_folder=False,
-                                            attributes=exr_metadata(self.pipeline.scene, f),
-                                            on_verified=worker_recorder(root, name),
-                                            place=self.folders.place)
+                written[name] = self._write(name, linear,
+                                            attributes=exr_metadata(self.pipeline.scene, f))
             if plan.primary is not None:
-                name = plan.primary[f]
-                written[name] = write_image(root / name, display, tmp_folder=tmp,
-                                            make_folder=False,
-                                            on_verified=worker_recorder(root, name),
-                                            place=self.folders.place)
+                written[plan.primary[f]] = self._write(plan.primary[f], display)
             stages["write_s"] = time.perf_counter() - t0
+            if self.annotator is not None and f < plan.job.info.frames:
+                t0 = time.perf_counter()
+                names = truth_files(f, plan.depth)
+                for what, (content, options) in truth_contents(self.annotator.frame(f),
+                                                               plan.depth).items():
+                    written[names[what]] = self._write(names[what], content, **options)
+                stages["annotate_s"] = time.perf_counter() - t0
             out.append((f, display, stages, written))
         return out
+
+    def _write(self, name: str, content, **options) -> tuple[int, str]:
+        """The run's file ``name`` written (an image's pixels, or bytes) and verified, through
+        the run's temporaries into the folder the run made."""
+        root = Path(self.plan.out_root)
+        where = {"tmp_folder": tmp_folder_of(root), "place": self.folders.place,
+                 "on_verified": worker_recorder(root, name)}
+        if isinstance(content, bytes):
+            return write_bytes(root / name, content, **where)
+        return write_image(root / name, content, make_folder=False, **where, **options)
 
 
 def picture_outputs(job: Job) -> list[str]:
@@ -213,10 +233,27 @@ def picture_outputs(job: Job) -> list[str]:
         names += [f"raw/{frame_name(f, 'exr')}" for f in order]
     if job.video.enabled:
         names.append("video.mp4")
+    if job.annotations.enabled:
+        names += [name for f in range(job.info.frames)
+                  for name in truth_files(f, job.annotations.depth).values()]
+        names += _tracker_files(job)
     if still_frames and job.stills.figure:
         names.append("figure.png")
     if sheet:
         names.append("contact_sheet.png")
+    return names
+
+
+def _tracker_files(job: Job) -> list[str]:
+    """The trackers' formats a job's annotations are written in."""
+    ann = job.annotations
+    names = ["annotations/legend.json"] + (["annotations/coco.json"] if ann.coco else []) + (
+        ["annotations/labels.slp"] if ann.sleap else [])
+    if ann.dlc:
+        names += ["dlc/config.yaml", f"dlc/labeled-data/{trackers.DLC_VIDEO}/"
+                  f"CollectedData_{trackers.SCORER}.csv"]
+        names += [f"dlc/labeled-data/{trackers.DLC_VIDEO}/{frame_name(f)}"
+                  for f in range(job.info.frames)]
     return names
 
 
@@ -284,8 +321,11 @@ class _Pictures:
         return f"{STATE_DIR}/frames/{frame_name(f)}"
 
     def files_of(self, f: int) -> list[str]:
+        ann = self.job.annotations
         return [self.primary(f)] + ([f"raw/{frame_name(f, 'exr')}"] if self.job.render.keep_exr
-                                    else [])
+                                    else []) + (list(truth_files(f, ann.depth).values())
+                                                if ann.enabled and f < self.job.info.frames
+                                                else [])
 
     def start(self):
         """The frames an earlier run finished (the ledger's), the folders and files claimed,
@@ -310,7 +350,8 @@ class _Pictures:
         plan = RenderPlan(job, self.traj, self.variant, self.width, self.height, self.spp,
                           self.sampling, out_root=str(out.root),
                           primary={f: self.primary(f) for f in self.todo},
-                          raw=job.render.keep_exr, folders=out.folders.inodes())
+                          raw=job.render.keep_exr, folders=out.folders.inodes(),
+                          truth=job.annotations.enabled, depth=job.annotations.depth)
         if self.done:
             print(f"resuming: {len(self.done)} of {len(self.order)} frames are already "
                   "rendered", file=self.log)
@@ -428,6 +469,11 @@ class _Pictures:
             self.write("contact_sheet.png", composite.contact_sheet(
                 [self.thumbs[f] for f in self.sheet],
                 [f"t = {self.traj.time[f]:.1f} s" for f in self.sheet]))
+        if job.annotations.enabled:
+            t0 = time.perf_counter()
+            trackers.write_all(out, self.traj, job.annotations, job.info.title or job.name,
+                               job.info.frames, sizes={k: v[0] for k, v in made.items()})
+            result.timings["trackers_s"] = time.perf_counter() - t0
         out.remove_cache("frames", r"frame_\d{5}\.png")
         result.timings["total_s"] = time.perf_counter() - self.clock
         return result

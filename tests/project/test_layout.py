@@ -46,8 +46,9 @@ for _i, _layer in enumerate(LAYERS):
     FORBIDDEN[_layer] = FORBIDDEN.get(_layer, ()) + LAYERS[_i + 1:]
 #: the most lines the commands (jobs/runner) may have: the machinery is the engine's, the
 #: science the analysis', the text and figures the report's (1500 for six commands; 1700
-#: since `mukade robustness`, whose settings are the format's and whose sums the analysis')
-RUNNER_LINES = 1700
+#: since `mukade robustness`, whose settings are the format's and whose sums the analysis';
+#: 1760 since `--annotate`, whose ground truth is the renderer's and whose formats the report's)
+RUNNER_LINES = 1760
 #: the most lines a function has, outside the numerical kernels of sim/
 FUNCTION_LINES = 60
 

@@ -1,0 +1,246 @@
+"""Ground truth for pose trackers, traced through the renderer's own scene: for every frame,
+which part each pixel shows, how deep it is, and which keypoints the camera sees.
+
+One ray leaves the camera through each pixel's centre (the sensor's own ``sample_ray``, so
+the very camera the frame is rendered with) into the scene as the frame poses it (the
+meshes the renderer traces); the first surface it meets names the pixel's part (the mesh
+and the face's part, :class:`mukade.scene.keypoints.PartIds`) and gives its depth, the
+distance along the camera's view axis (OpenCV's z) in metres, infinite where the ray
+meets nothing. A keypoint is tested with a ray of its own, from the camera's centre to the
+point: it is visible when the first surface on the way belongs to the keypoint's own part
+(its segment, or its leg), or when nothing comes before the point itself, and occluded when
+another part does; a keypoint off the picture, or behind the camera, is neither.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from mukade.errors import MukadeError
+from mukade.scene.frames import Scene
+from mukade.scene.keypoints import (
+    PartIds,
+    extrinsics,
+    intrinsics,
+    keypoint_names,
+    keypoints_world,
+    project,
+    skeleton,
+)
+
+from .renderer import FrameRenderer
+
+#: COCO's visibility flags
+OUTSIDE, OCCLUDED, VISIBLE = 0, 1, 2
+#: a ray meeting a surface this much short of a keypoint (relative to its distance, plus a
+#: micrometre) has not passed it: the keypoint lies on that surface
+REACH = 1e-5
+
+
+@dataclass
+class FrameTruth:
+    """One frame's ground truth: ``parts`` and ``instances`` (H, W) uint16 (a part's ID,
+    a model's index + 1; 0 for neither), ``depth`` (H, W) float32 metres, and ``record``, the
+    frame's keypoints, stance flags, boxes and camera (plain values, for JSON)."""
+
+    parts: np.ndarray
+    instances: np.ndarray
+    depth: np.ndarray
+    record: dict
+
+
+def _rounded(values: np.ndarray, digits: int) -> list:
+    """Nested lists of ``values`` rounded to ``digits`` decimals, with None for a value that
+    is not finite."""
+    values = np.round(np.asarray(values, dtype=np.float64), digits)
+    out = values.tolist()
+    if np.all(np.isfinite(values)):
+        return out
+    flat = np.asarray(values).ravel()
+    bad = ~np.isfinite(flat)
+    return np.where(bad, None, flat).astype(object).reshape(values.shape).tolist()
+
+
+class Annotator:
+    """Traces a :class:`~mukade.render.renderer.FrameRenderer`'s scene (a JIT variant) for
+    the ground truth of each frame it is posed at."""
+
+    def __init__(self, renderer: FrameRenderer, scene: Scene):
+        if not renderer.jit:
+            raise MukadeError(f"annotations need a JIT variant (llvm_ad_rgb or cuda_ad_rgb), "
+                              f"not {renderer.variant}: it traces a ray per pixel")
+        self.renderer, self.scene = renderer, scene
+        mi, dr = self.mi, self.dr = renderer.mi, renderer.dr
+        traj = scene.traj
+        self.ids = PartIds(tuple(traj.segments(m) for m in range(traj.models)))
+        self.instance_of = self.ids.models()
+        mesh_of = {renderer.ids[mesh.name]: mesh for mesh in scene.meshes}
+        # every face of every shape, one table: a hit's part is table[start[shape] + prim],
+        # the shape by the registry index drjit gives its pointer (0: no shape)
+        shapes = renderer.mi_scene.shapes()
+        registry = [int(dr.reinterpret_array(mi.UInt32, mi.ShapePtr(s))[0]) for s in shapes]
+        start = np.zeros(max(registry) + 1, np.uint32)
+        tables, size = [np.zeros(1, np.uint16)], 1
+        for shape, index in zip(shapes, registry):
+            faces = self.ids.of_faces(mesh_of[shape.id()])
+            start[index] = size
+            tables.append(faces)
+            size += len(faces)
+        self._start = mi.UInt32(start)
+        self._table = mi.UInt32(np.concatenate(tables).astype(np.uint32))
+        w, h = renderer.width, renderer.height
+        pixel = dr.arange(mi.UInt32, w * h)
+        y = pixel // w
+        self._film = (mi.Point2f(mi.Float(pixel - y * w), mi.Float(y)) + 0.5) * \
+            mi.ScalarVector2f(1.0 / w, 1.0 / h)
+
+    def _first(self, ray):
+        """The part ID of the first surface each ray meets (0: none) and how far it is."""
+        mi, dr = self.mi, self.dr
+        si = self.renderer.mi_scene.ray_intersect(ray, mi.RayFlags.Minimal, False)
+        valid = si.is_valid()
+        shape = dr.select(valid, dr.reinterpret_array(mi.UInt32, si.shape), 0)
+        base = dr.gather(mi.UInt32, self._start, shape)
+        part = dr.gather(mi.UInt32, self._table, dr.select(valid, base + si.prim_index, 0))
+        return part, dr.select(valid, si.t, math.inf)
+
+    def pixels(self, camera) -> tuple[np.ndarray, np.ndarray]:
+        """(part IDs (H, W) uint16, depth (H, W) float32) of the scene as it is posed now,
+        through each pixel's centre."""
+        mi, dr = self.mi, self.dr
+        sensor = self.renderer.mi_scene.sensors()[0]
+        ray, _ = sensor.sample_ray(0.0, 0.0, self._film, mi.Point2f(0.5))
+        part, t = self._first(ray)
+        view = mi.ScalarVector3f(np.asarray(camera.axes[2], dtype=np.float64).tolist())
+        depth = t * dr.dot(ray.d, view)
+        dr.eval(part, depth)
+        shape = (self.renderer.height, self.renderer.width)
+        return (part.numpy().astype(np.uint16).reshape(shape),
+                np.array(depth.numpy(), dtype=np.float32).reshape(shape))
+
+    def cast(self, origin: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(part ID (K,), distance (K,)) of the first surface on the way from ``origin`` to
+        each of ``points`` (K, 3), and each point's own distance, (K,)."""
+        mi, dr = self.mi, self.dr
+        offset = np.asarray(points, np.float64) - np.asarray(origin, np.float64)
+        reach = np.linalg.norm(offset, axis=1)
+        direction = offset / np.maximum(reach, 1e-12)[:, None]
+        o = mi.Point3f(*(np.broadcast_to(np.asarray(origin, np.float32), offset.shape).T))
+        d = mi.Vector3f(*direction.astype(np.float32).T)
+        part, t = self._first(mi.Ray3f(o, d))
+        dr.eval(part, t)
+        return part.numpy().astype(np.uint16), np.array(t.numpy(), np.float64), reach
+
+    def frame(self, f: int) -> FrameTruth:
+        """Sample ``f``'s ground truth; the renderer must be posed at ``f``."""
+        scene, traj = self.scene, self.scene.traj
+        camera = scene.cameras[f]
+        parts, depth = self.pixels(camera)
+        instances = self.instance_of[parts]
+        world = [keypoints_world(traj, m, f) for m in range(traj.models)]
+        hit, t, reach = self.cast(camera.origin, np.concatenate(world))
+        models, at = [], 0
+        for m, points in enumerate(world):
+            k = len(points)
+            visibility = self.visibility(camera, m, points, hit[at:at + k], t[at:at + k],
+                                         reach[at:at + k])
+            models.append(self._model_record(camera, m, f, points, visibility, instances))
+            at += k
+        record = {"frame": int(f), "time_s": float(traj.time[f]),
+                  "width": self.renderer.width, "height": self.renderer.height,
+                  "camera": camera_record(camera), "models": models}
+        return FrameTruth(parts, instances, depth, record)
+
+    def visibility(self, camera, m: int, points: np.ndarray, hit: np.ndarray, t: np.ndarray,
+                   reach: np.ndarray) -> np.ndarray:
+        """(K,) COCO's flag of each of model ``m``'s keypoints: 2 seen, 1 hidden by another
+        part, 0 off the picture or behind the camera."""
+        local, pixels = project(camera, points)
+        inside = (local[:, 2] > 0) & np.all(pixels >= 0, axis=1) & \
+            (pixels[:, 0] < camera.width) & (pixels[:, 1] < camera.height)
+        own = self.ids.of_keypoints(m)
+        mine = ((hit[:, None] == own) & (own > 0)).any(axis=1)
+        passed = t >= reach * (1 - REACH) - 1e-6
+        flags = np.where(mine | passed, VISIBLE, OCCLUDED)
+        return np.where(inside, flags, OUTSIDE).astype(np.int64)
+
+    def _model_record(self, camera, m: int, f: int, points: np.ndarray,
+                      visibility: np.ndarray, instances: np.ndarray) -> dict:
+        traj = self.scene.traj
+        local, pixels = project(camera, points)
+        mask = instances == m + 1
+        area = int(mask.sum())
+        box = None
+        if area:
+            rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+            box = [int(cols[0]), int(rows[0]), int(cols[-1] - cols[0] + 1),
+                   int(rows[-1] - rows[0] + 1)]
+        return {"model": m, "label": str(traj.labels[m]),
+                "pixels": _rounded(pixels, 4), "camera": _rounded(local, 6),
+                "world": _rounded(points, 6), "visibility": visibility.tolist(),
+                "stance": traj.foot_stance[m, f, :traj.segments(m)].astype(bool).tolist(),
+                "bbox": box, "area": area, "segmentation": rle(mask) if area else None}
+
+
+def rle(mask: np.ndarray) -> dict:
+    """A mask (H, W) bool as COCO's compressed run-length encoding (pycocotools')."""
+    from pycocotools import mask as coco_mask
+    code = coco_mask.encode(np.asfortranarray(mask.astype(np.uint8)))
+    return {"size": [int(x) for x in code["size"]], "counts": code["counts"].decode("ascii")}
+
+
+def camera_record(camera) -> dict:
+    """A camera's calibration in OpenCV's convention: K, world -> camera [R | t] (4 x 4),
+    its centre in the world, field of view and image size."""
+    return {"K": intrinsics(camera).tolist(), "world_to_camera": extrinsics(camera).tolist(),
+            "origin": [float(x) for x in camera.origin],
+            "fov_x_deg": float(camera.fov_x_deg), "width": int(camera.width),
+            "height": int(camera.height)}
+
+
+def truth_files(f: int, depth: bool) -> dict[str, str]:
+    """{what: file} of frame ``f``'s ground truth in a run's folder."""
+    files = {"record": f"annotations/frame_{f:05d}.json",
+             "parts": f"masks/part_{f:05d}.png", "instances": f"masks/instance_{f:05d}.png"}
+    if depth:
+        files["depth"] = f"depth/depth_{f:05d}.exr"
+    return files
+
+
+def truth_contents(truth: FrameTruth, depth: bool) -> dict[str, tuple[object, dict]]:
+    """{what: (content, write_image's options)} of a frame's ground truth (as
+    :func:`truth_files` names them): its ID and depth images' pixels (H, W, 1), and its
+    record's JSON bytes."""
+    out: dict[str, tuple[object, dict]] = {
+        "parts": (truth.parts[..., None], {}), "instances": (truth.instances[..., None], {}),
+        "record": ((json.dumps(truth.record, separators=(",", ":")) + "\n").encode(), {})}
+    if depth:
+        out["depth"] = (truth.depth[..., None], {"channels": ("Z",), "whole": True})
+    return out
+
+
+def truth_legend(traj) -> dict:
+    """What a run's ground truth holds: every ID of the masks, each body plan's keypoints and
+    skeleton, and the conventions."""
+    ids = PartIds(tuple(traj.segments(m) for m in range(traj.models)))
+    plans = sorted({traj.segments(m) for m in range(traj.models)})
+    return {
+        "parts": ids.legend(traj.labels),
+        "instances": [{"id": 0, "label": None}] + [
+            {"id": m + 1, "label": str(traj.labels[m])} for m in range(traj.models)],
+        "keypoints": {str(n): keypoint_names(n) for n in plans},
+        "skeleton": {str(n): [list(e) for e in skeleton(n)] for n in plans},
+        "visibility": {"0": "off the picture or behind the camera",
+                       "1": "hidden by another part", "2": "seen"},
+        "conventions": {
+            "pixels": "continuous, (0, 0) the top left corner of the top left pixel",
+            "camera": "OpenCV: x right, y down, z along the view; pixel = K (x/z, y/z, 1)",
+            "world": "mukade's: z up, metres; the run starts along +y",
+            "depth": "metres along the view axis (camera z), infinite where a pixel shows "
+                     "the sky",
+            "masks": "16-bit PNG: part IDs (parts) and model index + 1 (instances), 0 for "
+                     "neither; one ray through each pixel's centre"}}

@@ -1,0 +1,207 @@
+"""A run's ground truth in the formats pose trackers read: COCO keypoints, a DeepLabCut
+project and SLEAP labels, each a view of the frames' own records
+(:mod:`mukade.render.annotate`: ``annotations/frame_NNNNN.json``).
+
+The models of one body plan (their segment count) share a skeleton: a COCO category, a SLEAP
+skeleton. DeepLabCut's multi-animal projects want one set of body parts for every animal:
+it takes the largest body plan's, and a smaller model leaves the rest empty. Pixel
+coordinates are continuous, (0, 0) the top left corner of the top left pixel. COCO keeps every
+keypoint on the picture with its flag (2 seen, 1 hidden); DeepLabCut and SLEAP have no flag for
+a hidden point, so they hold the seen ones only (a hidden one is left empty, NaN). Nothing here
+holds a date or an absolute path: the same run gives the same bytes in any folder.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import shutil
+from pathlib import Path
+
+import numpy as np
+
+from mukade.files import finish, json_safe, temporary_path
+from mukade.render.annotate import truth_files, truth_legend
+from mukade.scene.keypoints import keypoint_names, skeleton
+
+#: the scorer's name in DeepLabCut's files
+SCORER = "mukade"
+#: the folder under ``dlc/labeled-data/`` (DeepLabCut names it after the video's stem)
+DLC_VIDEO = "video"
+
+
+def frame_file(f: int) -> str:
+    return f"frames/frame_{f:05d}.png"
+
+
+def plans(records: list[dict]) -> list[int]:
+    """The body plans (segment counts) of the run's models, in order of first appearance."""
+    out: list[int] = []
+    for model in records[0]["models"]:
+        n = _segments(len(model["visibility"]))
+        if n not in out:
+            out.append(n)
+    return out
+
+
+def _segments(keypoints: int) -> int:
+    return (keypoints - 2) // 9
+
+
+def coco(records: list[dict], title: str) -> dict:
+    """The run as a COCO keypoints dataset: an image per frame, an annotation per model seen
+    on it (keypoints [x, y, v], box, area, RLE mask), a category per body plan."""
+    cats = plans(records)
+    categories = [{"id": i + 1, "name": f"myriapod_{n}_segments", "supercategory": "myriapod",
+                   "keypoints": keypoint_names(n),
+                   "skeleton": [[a + 1, b + 1] for a, b in skeleton(n)]}
+                  for i, n in enumerate(cats)]
+    images, annotations = [], []
+    for rec in records:
+        image_id = rec["frame"] + 1
+        images.append({"id": image_id, "file_name": frame_file(rec["frame"]),
+                       "width": rec["width"], "height": rec["height"], "frame": rec["frame"],
+                       "time_s": rec["time_s"]})
+        for model in rec["models"]:
+            v = np.asarray(model["visibility"])
+            if model["area"] == 0 and not np.any(v):
+                continue
+            xy = np.array([p for p in model["pixels"]], dtype=np.float64)
+            flat = np.column_stack([np.where(v[:, None] > 0, xy, 0.0), v]).ravel()
+            annotations.append({
+                "id": len(annotations) + 1, "image_id": image_id,
+                "category_id": cats.index(_segments(len(v))) + 1,
+                "keypoints": [float(x) if i % 3 < 2 else int(x) for i, x in enumerate(flat)],
+                "num_keypoints": int(np.count_nonzero(v)),
+                "bbox": model["bbox"] or [0, 0, 0, 0], "area": model["area"],
+                "segmentation": model["segmentation"] or {"size": [rec["height"],
+                                                                   rec["width"]],
+                                                          "counts": ""},
+                "iscrowd": 0, "track_id": model["model"], "label": model["label"]})
+    return {"info": {"description": title, "version": "1.0", "contributor": "mukade"},
+            "licenses": [], "images": images, "annotations": annotations,
+            "categories": categories}
+
+
+def coco_bytes(records: list[dict], title: str) -> bytes:
+    return (json.dumps(coco(records, title), separators=(",", ":")) + "\n").encode()
+
+
+def _seen(model: dict) -> np.ndarray:
+    """(K, 2) a model's keypoints in pixels, NaN where not seen."""
+    xy = np.array(model["pixels"], dtype=np.float64)
+    xy[np.asarray(model["visibility"]) != 2] = np.nan
+    return xy
+
+
+def dlc_files(records: list[dict], task: str) -> dict[str, bytes]:
+    """A multi-animal DeepLabCut project's own files: ``config.yaml`` and
+    ``labeled-data/video/CollectedData_mukade.csv`` (its images are the frames, named as
+    the CSV's rows)."""
+    import pandas as pd
+    import yaml
+    largest = max(plans(records))
+    parts = keypoint_names(largest)
+    individuals = [m["label"] for m in records[0]["models"]]
+    columns = pd.MultiIndex.from_tuples(
+        [(SCORER, ind, part, c) for ind in individuals for part in parts for c in ("x", "y")],
+        names=["scorer", "individuals", "bodyparts", "coords"])
+    rows = np.full((len(records), len(individuals), len(parts), 2), np.nan)
+    column = {name: k for k, name in enumerate(parts)}
+    where = {n: [column[name] for name in keypoint_names(n)] for n in plans(records)}
+    for r, rec in enumerate(records):
+        for i, model in enumerate(rec["models"]):
+            rows[r, i, where[_segments(len(model["visibility"]))]] = _seen(model)
+    rows = rows.reshape(len(records), -1)
+    index = pd.MultiIndex.from_tuples(
+        [("labeled-data", DLC_VIDEO, Path(frame_file(rec["frame"])).name) for rec in records])
+    text = io.StringIO()
+    pd.DataFrame(rows, index=index, columns=columns).to_csv(text)
+    names = [[parts[a], parts[b]] for a, b in skeleton(largest)]
+    width, height = records[0]["width"], records[0]["height"]
+    config = {
+        "Task": task, "scorer": SCORER, "date": "", "multianimalproject": True,
+        "identity": True, "project_path": ".",
+        "video_sets": {f"../{DLC_VIDEO}.mp4": {"crop": f"0, {width}, 0, {height}"}},
+        "individuals": individuals, "uniquebodyparts": [], "multianimalbodyparts": parts,
+        "bodyparts": "MULTI!", "skeleton": names, "skeleton_color": "black",
+        "start": 0, "stop": 1, "numframes2pick": len(records), "pcutoff": 0.6,
+        "dotsize": 4, "alphavalue": 0.7, "colormap": "rainbow", "TrainingFraction": [0.95],
+        "iteration": 0, "default_net_type": "dlcrnet_ms5",
+        "default_augmenter": "multi-animal-imgaug",
+        "snapshotindex": -1, "batch_size": 8, "cropping": False,
+        "x1": 0, "x2": width, "y1": 0, "y2": height, "corner2move2": [50, 50],
+        "move2corner": True}
+    return {"config.yaml": yaml.safe_dump(config, sort_keys=False).encode(),
+            f"labeled-data/{DLC_VIDEO}/CollectedData_{SCORER}.csv": text.getvalue().encode()}
+
+
+def dlc_images(records: list[dict]) -> dict[str, str]:
+    """{the DeepLabCut project's image (under ``dlc/``): the run's frame it is}."""
+    return {f"labeled-data/{DLC_VIDEO}/{Path(frame_file(rec['frame'])).name}":
+            frame_file(rec["frame"]) for rec in records}
+
+
+def save_sleap(records: list[dict], path: Path) -> None:
+    """The run as SLEAP labels (sleap-io) at ``path``: a skeleton per body plan, a track per
+    model, one video of the frames (named relative to the labels file's folder,
+    ``annotations/``)."""
+    import sleap_io as sio
+    skeletons = {}
+    for n in plans(records):
+        names = keypoint_names(n)
+        skeletons[n] = sio.Skeleton(nodes=names, edges=[(names[a], names[b])
+                                                        for a, b in skeleton(n)],
+                                    name=f"myriapod_{n}_segments")
+    tracks = [sio.Track(m["label"]) for m in records[0]["models"]]
+    files = [f"../{frame_file(rec['frame'])}" for rec in records]
+    width, height = records[0]["width"], records[0]["height"]
+    video = sio.Video(filename=files, open_backend=False, backend_metadata={
+        "type": "ImageVideo", "shape": [len(files), height, width, 3], "filename": files[0],
+        "filenames": files, "grayscale": False})
+    frames = []
+    for i, rec in enumerate(records):
+        instances = [sio.Instance.from_numpy(_seen(m), skeleton=skeletons[
+            _segments(len(m["visibility"]))], track=tracks[m["model"]])
+            for m in rec["models"] if np.any(np.asarray(m["visibility"]) == 2)]
+        frames.append(sio.LabeledFrame(video=video, frame_idx=i, instances=instances))
+    labels = sio.Labels(labeled_frames=frames, videos=[video],
+                        skeletons=list(skeletons.values()), tracks=tracks)
+    sio.save_slp(labels, str(path), verbose=False)
+
+
+def write_all(out, traj, settings, title: str, frames: int, sizes: dict[str, int]) -> None:
+    """Write a run's ground truth in the trackers' formats that ``settings`` (the job's
+    ``[annotations]``) ask for, into the run's folder ``out`` (its OutputDir, which records
+    each file), from the ``frames`` frames' own records; ``sizes``: the bytes of each frame
+    written (the DeepLabCut project's images are the frames themselves)."""
+    records = [json.loads(out.path(truth_files(f, False)["record"]).read_bytes())
+               for f in range(frames)]
+    legend = json.dumps(json_safe(truth_legend(traj)), indent=2, allow_nan=False) + "\n"
+    out.write_bytes("annotations/legend.json", legend.encode())
+    if settings.coco:
+        out.write_bytes("annotations/coco.json", coco_bytes(records, title))
+    if settings.sleap:
+        tmp = temporary_path(out.path("annotations/labels.slp"), out.tmp_folder)
+        tmp = tmp.with_name(tmp.name + ".slp")
+        try:
+            save_sleap(records, tmp)
+            data = tmp.read_bytes()
+        finally:
+            tmp.unlink(missing_ok=True)
+        out.write_bytes("annotations/labels.slp", data)
+    if not settings.dlc:
+        return
+    for name, data in dlc_files(records, title).items():
+        out.write_bytes(f"dlc/{name}", data)
+    for name, frame in dlc_images(records).items():
+        # a hard link to the frame where the disk allows it, else a copy
+        recorder, place = out.placing(f"dlc/{name}")
+        tmp = temporary_path(out.path(f"dlc/{name}"), out.tmp_folder)
+        try:
+            os.link(out.path(frame), tmp, follow_symlinks=False)
+        except OSError:
+            shutil.copyfile(out.path(frame), tmp)
+        out.record(f"dlc/{name}", *finish(tmp, out.path(f"dlc/{name}"), size=sizes[frame],
+                                          on_verified=recorder, place=place))

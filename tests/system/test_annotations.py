@@ -1,0 +1,206 @@
+"""Ground truth for pose trackers (issue 23), checked on real runs: the keypoints' visibility
+against the masks, the masks against the rendered frames' silhouettes, the trackers' own
+readers (pycocotools, sleap-io for DeepLabCut and SLEAP) against the frames' records, and the
+same run giving the same bytes."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from mukade.jobs.runner.cli import main
+from mukade.render.images import read_image
+from mukade.scene.keypoints import keypoint_names
+
+#: pycocotools decodes masks through an interface numpy 2 deprecates
+pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
+
+#: pure red and blue bodies (legs are darker, the same hue): the direct light is white, so a
+#: model's pixels have no other channel, and the ground and its lines are near grey
+ANNOTATED = ("job.duration=1.0", "body.segments=10", "render.width=480",
+             "render.height=270", "render.spp=4", "models[0].colour=#ff0000",
+             "models[1].colour=#0000ff", "camera.tilt_deg=35")
+
+
+def annotate(job, out, llvm_variant, *extra):
+    assert main(["run", str(job), "--out", str(out), "--variant", llvm_variant, "--annotate",
+                 "-q", *extra]) == 0
+    return out
+
+
+@pytest.fixture(scope="module")
+def annotated(module_job, tmp_path_factory, llvm_variant):
+    job = module_job(*ANNOTATED)
+    return annotate(job, tmp_path_factory.mktemp("annotated") / "out", llvm_variant)
+
+
+def records(out):
+    return [json.loads(p.read_text()) for p in sorted((out / "annotations").glob("frame_*.json"))]
+
+
+def ids(out, kind, f):
+    return (read_image(out / "masks" / f"{kind}_{f:05d}.png")[..., 0] * 65535.0 + 0.5
+            ).astype(np.int64)
+
+
+def test_every_frame_has_its_ground_truth(annotated):
+    out = annotated
+    recs = records(out)
+    assert [r["frame"] for r in recs] == list(range(10))
+    legend = json.loads((out / "annotations" / "legend.json").read_text())
+    assert len(legend["parts"]) == 1 + 2 * 3 * 10
+    for r in recs:
+        assert [m["label"] for m in r["models"]] == ["A", "D"]
+        for m in r["models"]:
+            assert len(m["pixels"]) == len(m["visibility"]) == len(keypoint_names(10))
+            assert np.array(m["stance"]).shape == (10, 2)
+        assert np.array(r["camera"]["K"]).shape == (3, 3)
+    depth = read_image(out / "depth" / "depth_00004.exr")
+    assert depth.shape == (270, 480, 1) and depth.dtype == np.float32
+    parts = ids(out, "part", 4)
+    ground = parts == 0
+    assert np.all(depth[~ground] > 0) and np.all(np.isfinite(depth[..., 0]))
+    # the depth of a body pixel is its keypoints' camera z to within the body's size
+    m = recs[4]["models"][0]
+    z = np.array(m["camera"])[:, 2]
+    inst = ids(out, "instance", 4)
+    assert depth[inst == 1].min() > z.min() - 1.5 and depth[inst == 1].max() < z.max() + 1.5
+
+
+def _on_part(out, recs):
+    """For each seen and each hidden keypoint (by kind: tips on their part's outline, or
+    inside their parts), whether the pixel it falls in shows one of its own parts."""
+    legend = json.loads((out / "annotations" / "legend.json").read_text())
+    own_names = {}
+    for row in legend["parts"][1:]:
+        own_names[(row["model"], row["part"])] = row["id"]
+    seen, hidden = {"tip": [], "inside": []}, []
+    names = keypoint_names(10)
+    for r in recs:
+        parts = ids(out, "part", r["frame"]).astype(int)
+        for m in r["models"]:
+            for k, (xy, v) in enumerate(zip(m["pixels"], m["visibility"])):
+                if v == 0:
+                    continue
+                name = names[k]
+                segment = "segment09" if name == "tail" else "segment00" if name == "head" \
+                    else name[:9]
+                own = {own_names[(m["model"], segment)]} if not name.count("_") or \
+                    name.endswith("L0") else set()
+                if name.count("_"):
+                    own.add(own_names[(m["model"], "_".join(name.split("_")[:2]))])
+                x, y = int(xy[0]), int(xy[1])
+                if v == 1:
+                    hidden.append(parts[y, x] in own)
+                    continue
+                tip = name in ("head", "tail") or name.endswith("foot")
+                near = parts[max(y - 2, 0):y + 3, max(x - 2, 0):x + 3] if tip else parts[y, x]
+                seen["tip" if tip else "inside"].append(bool(np.isin(near, list(own)).any()))
+    return seen, hidden
+
+
+def test_a_seen_keypoint_lies_on_its_part_and_a_hidden_one_does_not(annotated):
+    seen, hidden = _on_part(annotated, records(annotated))
+    # a keypoint inside its part (a joint, a segment's centre) falls on a pixel of its part; a
+    # tip (head, tail, foot) lies on its part's outline, where a pixel's centre ray sees its
+    # part about half the time: within 2 px (a leg is a pixel or two wide at 480 x 270)
+    assert len(seen["inside"]) > 1000 and np.mean(seen["inside"]) >= 0.99
+    assert len(seen["tip"]) > 100 and np.mean(seen["tip"]) >= 0.99
+    assert len(hidden) > 100 and np.mean(hidden) <= 0.05
+
+
+def test_the_masks_are_the_frames_silhouettes(annotated):
+    out = annotated
+    for f in (0, 5, 9):
+        rgb = read_image(out / "frames" / f"frame_{f:05d}.png")
+        inst = ids(out, "instance", f).astype(int)
+        red = (rgb[..., 0] > 2 * (rgb[..., 1] + rgb[..., 2]) + 0.02)
+        blue = (rgb[..., 2] > 2 * (rgb[..., 0] + rgb[..., 1]) + 0.02)
+        drawn = np.where(red, 1, np.where(blue, 2, 0))
+        # away from an outline (the mask the same in a pixel's 3 x 3), the frame and the mask
+        # agree everywhere; on it, a frame's samples and the mask's centre ray may differ
+        pad = np.pad(inst, 1, mode="edge")
+        flat = np.all([pad[1 + dy:1 + dy + inst.shape[0], 1 + dx:1 + dx + inst.shape[1]] == inst
+                       for dy in (-1, 0, 1) for dx in (-1, 0, 1)], axis=0)
+        assert np.mean(drawn[flat] == inst[flat]) >= 0.999
+        assert np.mean(drawn == inst) >= 0.99
+        assert (inst == 1).sum() > 500 and (inst == 2).sum() > 500
+
+
+def test_coco_loads_with_pycocotools(annotated):
+    from pycocotools import mask as coco_mask
+    from pycocotools.coco import COCO
+    out = annotated
+    coco = COCO(str(out / "annotations" / "coco.json"))
+    assert len(coco.getImgIds()) == 10 and len(coco.getAnnIds()) == 20
+    (cat,) = coco.loadCats(coco.getCatIds())
+    assert len(cat["keypoints"]) == len(keypoint_names(10)) == 2 + 9 * 10
+    assert len(cat["skeleton"]) == len(cat["keypoints"]) - 1
+    recs = records(out)
+    for ann in coco.loadAnns(coco.getAnnIds()):
+        img = coco.loadImgs(ann["image_id"])[0]
+        f = img["frame"]
+        assert img["file_name"] == f"frames/frame_{f:05d}.png"
+        assert (out / img["file_name"]).is_file()
+        m = recs[f]["models"][ann["track_id"]]
+        kp = np.array(ann["keypoints"]).reshape(-1, 3)
+        assert np.array_equal(kp[:, 2], m["visibility"])
+        on = kp[:, 2] > 0
+        assert np.allclose(kp[on, :2], np.array(m["pixels"])[on], atol=1e-9)
+        assert ann["num_keypoints"] == on.sum()
+        mask = coco.annToMask(ann).astype(bool)
+        assert np.array_equal(mask, ids(out, "instance", f).astype(int) == ann["track_id"] + 1)
+        assert ann["area"] == mask.sum() == coco_mask.area(ann["segmentation"])
+        x, y, w, h = ann["bbox"]
+        rows, cols = np.nonzero(mask)
+        assert (x, y, x + w - 1, y + h - 1) == (cols.min(), rows.min(), cols.max(), rows.max())
+
+
+def _seen_points(recs):
+    return {(r["frame"], m["label"]): np.where(np.array(m["visibility"])[:, None] == 2,
+                                               np.array(m["pixels"]), np.nan)
+            for r in recs for m in r["models"]}
+
+
+def test_deeplabcut_and_sleap_give_back_the_coordinates(annotated):
+    import sleap_io as sio
+    out = annotated
+    expected = _seen_points(records(out))
+    dlc = sio.load_dlc_project(out / "dlc" / "config.yaml")
+    slp = sio.load_slp(str(out / "annotations" / "labels.slp"), open_videos=False)
+    for labels in (dlc, slp):
+        assert len(labels.labeled_frames) == 10
+        assert len(labels.skeletons[0].nodes) == len(keypoint_names(10))
+        got = 0
+        order = [keypoint_names(10).index(n) for n in labels.skeletons[0].node_names]
+        for lf in labels.labeled_frames:
+            for inst in lf.instances:
+                want = expected[(lf.frame_idx, inst.track.name)][order]
+                pts = inst.numpy()
+                assert np.array_equal(np.isnan(pts), np.isnan(want))
+                assert np.nanmax(np.abs(pts - want)) < 0.01
+                got += 1
+        assert got == 20
+    assert len(slp.skeletons[0].edges) == len(keypoint_names(10)) - 1
+    assert {e.source.name for e in dlc.skeletons[0].edges} >= {"head", "segment00"}
+
+
+def test_the_same_run_gives_the_same_bytes(annotated, module_job, tmp_path, llvm_variant):
+    again = annotate(module_job(*ANNOTATED), tmp_path / "again", llvm_variant)
+    names = [p.relative_to(annotated).as_posix() for folder in
+             ("annotations", "masks", "depth", "dlc") for p in (annotated / folder).rglob("*")
+             if p.is_file()]
+    assert len(names) > 4 * 10
+    for name in names:
+        assert (again / name).read_bytes() == (annotated / name).read_bytes(), name
+
+
+def test_annotations_need_clean_kept_frames(tiny_job, capsys):
+    job = tiny_job("annotations.enabled=true")
+    assert main(["validate", str(job)]) != 0
+    assert "render.labels" in capsys.readouterr().err
+    job = tiny_job("annotations.enabled=true", "render.labels=false", "render.frames=false")
+    assert main(["validate", str(job)]) != 0
+    assert "render.frames" in capsys.readouterr().err
