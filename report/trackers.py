@@ -3,8 +3,9 @@ project and SLEAP labels, each a view of the frames' own records
 (:mod:`mukade.render.annotate`: ``annotations/frame_NNNNN.json``).
 
 The models of one body plan (their segment count) share a skeleton: a COCO category, a SLEAP
-skeleton. DeepLabCut's multi-animal projects want one set of body parts for every animal:
-it takes the largest body plan's, and a smaller model leaves the rest empty. Pixel
+skeleton. DeepLabCut's multi-animal projects want one set of body parts for every animal,
+and a SLEAP file holds few skeletons: both take the largest body plan's, and a smaller model
+leaves the rest empty. Pixel
 coordinates are continuous, (0, 0) the top left corner of the top left pixel. COCO keeps every
 keypoint on the picture with its flag (2 seen, 1 hidden); DeepLabCut and SLEAP have no flag for
 a hidden point, so they hold the seen ones only (a hidden one is left empty, NaN). Nothing here
@@ -21,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mukade.errors import MukadeError
 from mukade.files import finish, json_safe, temporary_path
 from mukade.render.annotate import truth_files, truth_legend
 from mukade.scene.keypoints import keypoint_names, skeleton
@@ -144,16 +146,16 @@ def dlc_images(records: list[dict]) -> dict[str, str]:
 
 
 def save_sleap(records: list[dict], path: Path) -> None:
-    """The run as SLEAP labels (sleap-io) at ``path``: a skeleton per body plan, a track per
-    model, one video of the frames (named relative to the labels file's folder,
-    ``annotations/``)."""
+    """The run as SLEAP labels (sleap-io) at ``path``: one skeleton, the largest body plan's
+    (a smaller model leaves the rest empty, as in DeepLabCut), a track per model, one video
+    of the frames (named relative to the labels file's folder, ``annotations/``)."""
     import sleap_io as sio
-    skeletons = {}
-    for n in plans(records):
-        names = keypoint_names(n)
-        skeletons[n] = sio.Skeleton(nodes=names, edges=[(names[a], names[b])
-                                                        for a, b in skeleton(n)],
-                                    name=f"myriapod_{n}_segments")
+    largest = max(plans(records))
+    names = keypoint_names(largest)
+    column = {name: k for k, name in enumerate(names)}
+    where = {n: [column[name] for name in keypoint_names(n)] for n in plans(records)}
+    plan = sio.Skeleton(nodes=names, edges=[(names[a], names[b]) for a, b in skeleton(largest)],
+                        name=f"myriapod_{largest}_segments")
     tracks = [sio.Track(m["label"]) for m in records[0]["models"]]
     files = [f"../{frame_file(rec['frame'])}" for rec in records]
     width, height = records[0]["width"], records[0]["height"]
@@ -162,13 +164,21 @@ def save_sleap(records: list[dict], path: Path) -> None:
         "filenames": files, "grayscale": False})
     frames = []
     for i, rec in enumerate(records):
-        instances = [sio.Instance.from_numpy(_seen(m), skeleton=skeletons[
-            _segments(len(m["visibility"]))], track=tracks[m["model"]])
-            for m in rec["models"] if np.any(np.asarray(m["visibility"]) == 2)]
+        instances = []
+        for m in rec["models"]:
+            if np.any(np.asarray(m["visibility"]) == 2):
+                points = np.full((len(names), 2), np.nan)
+                points[where[_segments(len(m["visibility"]))]] = _seen(m)
+                instances.append(sio.Instance.from_numpy(points, skeleton=plan,
+                                                         track=tracks[m["model"]]))
         frames.append(sio.LabeledFrame(video=video, frame_idx=i, instances=instances))
-    labels = sio.Labels(labeled_frames=frames, videos=[video],
-                        skeletons=list(skeletons.values()), tracks=tracks)
-    sio.save_slp(labels, str(path), verbose=False)
+    labels = sio.Labels(labeled_frames=frames, videos=[video], skeletons=[plan], tracks=tracks)
+    try:
+        sio.save_slp(labels, str(path), verbose=False)
+    except ValueError as exc:
+        raise MukadeError(f"SLEAP labels cannot hold {len(names)} keypoints a model "
+                          f"({str(exc).splitlines()[0][:120]}); expected annotations.sleap = "
+                          "false for bodies this long") from None
 
 
 def write_all(out, traj, settings, title: str, frames: int, sizes: dict[str, int]) -> None:

@@ -149,7 +149,7 @@ def _smooth(values: np.ndarray, window: int) -> np.ndarray:
 def track_cameras(body: np.ndarray, reach: float, mode: str, tilt_deg: float, fov_x_deg: float,
                   width: int, height: int, margins=(0.05, 0.05, 0.05, 0.05),
                   fps: float = 30.0, straight: bool = True,
-                  ground: float | None = None) -> list[Camera]:
+                  ground: float | None = None, distance: float = 1.0) -> list[Camera]:
     """One camera per sample, framing every model.
 
     body : (M, F, N, 3) segment centres (NaN for padding); reach : how far legs and antennae
@@ -160,6 +160,7 @@ def track_cameras(body: np.ndarray, reach: float, mode: str, tilt_deg: float, fo
     smoothed over one second); its distance is fixed for the run, the smallest that keeps every
     model in view at every sample. Off the ``straight`` track it follows the pack across too.
     ``ground``: the lowest ground under the run (None: the flat ground, z = 0).
+    ``distance``: the camera's distance in units of the nearest that frames every model.
     """
     flat = body.reshape(body.shape[0], body.shape[1], -1, 3)
     lo_f = np.nanmin(flat, axis=(0, 2)) - reach                  # (F, 3) per-sample box
@@ -173,6 +174,7 @@ def track_cameras(body: np.ndarray, reach: float, mode: str, tilt_deg: float, fo
         target = np.array([0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.0])
         dist = fit_distance(_box_corners(lo, hi)[None], target[None], direction, fov_x_deg,
                             width, height, margins)[0]
+        dist = dist * distance if distance != 1.0 else dist
         cam = Camera(tuple(target - dist * direction), tuple(target), fov_x_deg, width, height)
         return [cam] * samples
     centre_y = _smooth(0.5 * (lo_f[:, 1] + hi_f[:, 1]), max(1, int(round(fps))))
@@ -184,5 +186,6 @@ def track_cameras(body: np.ndarray, reach: float, mode: str, tilt_deg: float, fo
     corners = np.stack([_box_corners(lo_f[f], hi_f[f]) for f in range(samples)])
     dist = float(fit_distance(corners, targets, direction, fov_x_deg, width, height,
                               margins).max())
+    dist = dist * distance if distance != 1.0 else dist
     return [Camera(tuple(t - dist * direction), tuple(t), fov_x_deg, width, height)
             for t in targets]

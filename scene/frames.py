@@ -38,7 +38,9 @@ MARGINS = (0.07, 0.12, 0.03, 0.08)
 class SceneSettings:
     """width, height : pixels; colours : each model's '#rrggbb' or None (palette);
     lane_spacing : metres between lanes; camera_mode : 'follow' or 'fixed'; tilt_deg, fov_deg :
-    the camera's tilt back along the track and horizontal field of view; light : the light."""
+    the camera's tilt back along the track and horizontal field of view; light : the light;
+    ground : the ground's linear RGB; distance : the camera's distance in units of the
+    nearest that frames every model."""
 
     width: int
     height: int
@@ -48,6 +50,8 @@ class SceneSettings:
     tilt_deg: float = 20.0
     fov_deg: float = 40.0
     light: style.Light = style.DEFAULT_LIGHT
+    ground: tuple[float, float, float] = style.GROUND
+    distance: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -82,6 +86,7 @@ class Scene:
         self.cameras = track_cameras(body, reach, settings.camera_mode, settings.tilt_deg,
                                      settings.fov_deg, self.width, self.height,
                                      margins=MARGINS, fps=traj.fps,
+                                     distance=settings.distance,
                                      straight=self.laid.world.path.straight,
                                      ground=None if self.laid.world.ground.flat else
                                      float(np.nanmin(body[..., 2]) - np.max(
@@ -92,7 +97,7 @@ class Scene:
             colour = body_colour if spec.role == "body" else style.leg_colour(body_colour)
             meshes.append(replace(spec, colour=colour))
         ground, lines, anchors = self._ground(traj, settings, reach)
-        for name, (vertices, faces), colour in (("ground", ground, style.GROUND),
+        for name, (vertices, faces), colour in (("ground", ground, settings.ground),
                                                 ("lines", lines, style.LINES)):
             meshes.append(SceneMesh(name, -1, name, faces, len(vertices), colour, vertices))
         self.meshes: list[SceneMesh] = meshes

@@ -5,7 +5,7 @@ Colours are linear RGB in [0, 1] unless a name says sRGB.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -83,3 +83,23 @@ def to_srgb8(linear: np.ndarray) -> np.ndarray:
 def srgb8_of(colour) -> np.ndarray:
     """A linear RGB colour as sRGB uint8 (3,)."""
     return to_srgb8(np.asarray(colour, dtype=np.float32).reshape(1, 1, 3))[0, 0]
+
+
+def light_of(sun_elevation_deg: float | None = None, sun_azimuth_deg: float | None = None,
+             sun_strength: float | None = None, sky: float | None = None,
+             sky_colour: tuple[float, float, float] | None = None) -> Light:
+    """The default light with what is given changed (the sun's direction from its elevation
+    and azimuth, counter-clockwise from +x; a direction given half keeps the other half)."""
+    light = DEFAULT_LIGHT
+    sun = np.asarray(light.sun_direction)
+    if sun_elevation_deg is not None or sun_azimuth_deg is not None:
+        elevation = np.radians(sun_elevation_deg if sun_elevation_deg is not None else
+                               np.degrees(np.arcsin(sun[2])))
+        azimuth = np.radians(sun_azimuth_deg if sun_azimuth_deg is not None else
+                             np.degrees(np.arctan2(sun[1], sun[0])))
+        sun = np.array([np.cos(elevation) * np.cos(azimuth),
+                        np.cos(elevation) * np.sin(azimuth), np.sin(elevation)])
+    return replace(light, sun_direction=tuple(float(c) for c in sun),
+                   sun_strength=light.sun_strength if sun_strength is None else sun_strength,
+                   ambient_sky=light.ambient_sky if sky is None else sky,
+                   background=light.background if sky_colour is None else sky_colour)

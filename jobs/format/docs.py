@@ -20,11 +20,11 @@ import sys
 from pathlib import Path
 
 from .schema import REQUIRED, keys_of, toml_literal
-from .spec import LIMIT_DOCS, LIMITS, SECTIONS, ModelEntry, Sweep
+from .spec import LIMIT_DOCS, LIMITS, SECTIONS, Dataset, ModelEntry, Sweep
 
 BEGIN = "<!-- generated from the spec: {name} -->"
 END = "<!-- end of generated table -->"
-TABLES = {**SECTIONS, "models": ModelEntry, "sweep": Sweep}
+TABLES = {**SECTIONS, "models": ModelEntry, "sweep": Sweep, "dataset": Dataset}
 _BLOCK = re.compile(r"<!-- generated from the spec: (?P<name>[a-z]+) -->\n.*?"
                     + re.escape(END), re.S)
 

@@ -29,11 +29,13 @@ from .spec import (
     Annotations,
     Body,
     CameraSettings,
+    Dataset,
     Export,
     Gait,
     Ground,
     JobInfo,
     Lanes,
+    Look,
     ModelEntry,
     Path,
     Physics,
@@ -45,7 +47,7 @@ from .spec import (
     current,
 )
 
-TOP_LEVEL = tuple(SECTIONS) + ("models", "sweep")
+TOP_LEVEL = tuple(SECTIONS) + ("models", "sweep", "dataset")
 
 
 #: the field of :class:`Job` that holds each section that is not named as its table is
@@ -70,12 +72,14 @@ class Job:
     camera: CameraSettings
     stills: Stills
     video: Video
+    look: Look
     plots: Plots
     export: Export
     annotations: Annotations
     models: tuple[ModelEntry, ...]
     sweep: Sweep | None = None
     source: str | None = None
+    dataset: Dataset | None = None
 
     @property
     def name(self) -> str:
@@ -136,6 +140,8 @@ class Job:
         out["models"] = [asdict(m) for m in self.models]
         if self.sweep is not None:
             out["sweep"] = asdict(self.sweep)
+        if self.dataset is not None:
+            out["dataset"] = asdict(self.dataset)
         return json_safe(out)
 
 
@@ -148,8 +154,15 @@ def validate(raw: dict, source: str | None = None) -> tuple[Job | None, Problems
     sections = {key: read_section(cls, raw.get(key), key, problems)
                 if key in raw or key != "job" else None
                 for key, cls in SECTIONS.items()}
-    sweep = None
-    if "sweep" in raw:
+    sweep = dataset = None
+    if "dataset" in raw:
+        dataset = read_section(Dataset, raw["dataset"], "dataset", problems)
+        models = ()
+        for other in ("models", "sweep"):
+            if other in raw:
+                problems.add(other, f"a dataset job draws its own models; expected no {other} "
+                             "beside [dataset] (remove one of them)")
+    elif "sweep" in raw:
         sweep = _read_sweep(raw["sweep"], problems)
         models = ()
         if "models" in raw:
@@ -159,7 +172,7 @@ def validate(raw: dict, source: str | None = None) -> tuple[Job | None, Problems
         models = _read_models(raw.get("models"), sections, problems)
     if problems:
         return None, problems
-    job = Job(models=models, sweep=sweep, source=source,
+    job = Job(models=models, sweep=sweep, source=source, dataset=dataset,
               **{FIELDS.get(k, k): v for k, v in sections.items()})
     _cross_checks(job, problems)
     return (None if problems else job), problems
@@ -400,7 +413,10 @@ def _gb(n: float) -> str:
 def _work_check(job: Job, problems: Problems) -> None:
     """The segment-samples simulated at once must stay within the ``work`` limit."""
     samples = job.info.frames + 1
-    if job.sweep is not None:
+    if job.dataset is not None:
+        models, segments = int(job.dataset.models[1]), int(job.dataset.segments[1])
+        what = f"{models} models (a dataset's largest clip)"
+    elif job.sweep is not None:
         models = min(SWEEP_CHUNK, job.sweep.count)
         segments = max(m.body.segments for m in job.sweep_models())
         what = f"{models} models (a chunk of the sweep)"

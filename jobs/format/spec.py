@@ -366,6 +366,27 @@ class CameraSettings:
     tilt_deg: float = num(20.0, lo=0, hi=60, unit="degrees",
                           doc="0 looks straight down; more tilts the view back along the track")
     fov_deg: float = num(40.0, lo=5, hi=120, unit="degrees", doc="horizontal field of view")
+    distance: float = num(1.0, lo=0.25, hi=20, unit="times",
+                          doc="the camera's distance, in units of the nearest that keeps every "
+                          "model in view (more: higher and further back; less crops)")
+
+
+@dataclass(frozen=True)
+class Look:
+    sun_elevation_deg: float | None = num(None, lo=1, hi=90, unit="degrees",
+                                          default_doc="about 60, from the upper left",
+                                          doc="the sun's height above the horizon")
+    sun_azimuth_deg: float | None = num(None, lo=-360, hi=360, unit="degrees",
+                                        default_doc="about -38",
+                                        doc="the sun's direction, counter-clockwise from +x "
+                                        "(the start's right)")
+    sun_strength: float = num(0.85, lo=0, hi=10, doc="the sun's light on a face turned to it")
+    sky: float = num(0.40, lo=0, hi=10, doc="the sky's ambient light on a face looking up")
+    sky_colour: str | None = text(None, pattern=COLOUR, words="a colour '#rrggbb'",
+                                  default_doc="a pale blue", doc="the colour of the sky "
+                                  "behind the scene")
+    ground_colour: str | None = text(None, pattern=COLOUR, words="a colour '#rrggbb'",
+                                     default_doc="a dark grey-green", doc="the ground's colour")
 
 
 @dataclass(frozen=True)
@@ -485,8 +506,46 @@ class Sweep:
         return len(self.mixes()) * len(self.variations())
 
 
+def _span(default, lo, hi, unit="", integer=False, doc=""):
+    return numbers(default, min_items=2, max_items=2, lo=lo, hi=hi, unit=unit,
+                   integer=integer, doc=doc + " (`[low, high]`, drawn uniformly)")
+
+
+@dataclass(frozen=True)
+class Dataset:
+    """A dataset: ``clips`` runs, each with its own models and look drawn from these spans by
+    a seeded generator (clip ``i`` draws from ``[seed, i]`` alone), each a run folder of its
+    own under ``clips/``, annotated."""
+
+    clips: int = num(lo=1, hi=10_000, integer=True, doc="how many clips (runs) to make")
+    seed: int = num(0, lo=0, hi=2**31 - 1, integer=True,
+                    doc="the same seed makes the same dataset, bit for bit")
+    models: tuple[float, ...] = _span((1, 3), 1, 8, integer=True, doc="models in a clip")
+    segments: tuple[float, ...] = _span((11, 31), 3, 60, integer=True,
+                                        doc="segments of each model")
+    walk: tuple[float, ...] = _span((0.0, 1.0), 0, 1, doc="each model's walk weight")
+    undulation: tuple[float, ...] = _span((0.0, 1.0), 0, 1,
+                                          doc="each model's undulation weight")
+    sun_elevation_deg: tuple[float, ...] = _span((25.0, 80.0), 1, 90, unit="degrees",
+                                                 doc="the sun's height")
+    sun_azimuth_deg: tuple[float, ...] = _span((-180.0, 180.0), -360, 360, unit="degrees",
+                                               doc="the sun's direction")
+    sky: tuple[float, ...] = _span((0.2, 0.6), 0, 10, doc="the sky's ambient light")
+    ground_value: tuple[float, ...] = _span((0.04, 0.35), 0, 1,
+                                            doc="the ground's brightness (linear; its tint is "
+                                            "drawn too)")
+    tilt_deg: tuple[float, ...] = _span((5.0, 45.0), 0, 60, unit="degrees",
+                                        doc="the camera's tilt")
+    fov_deg: tuple[float, ...] = _span((25.0, 60.0), 5, 120, unit="degrees",
+                                       doc="the camera's field of view")
+    distance: tuple[float, ...] = _span((1.0, 1.6), 0.25, 20, unit="times",
+                                        doc="the camera's distance (`camera.distance`)")
+    rough: float = num(0.0, lo=0, hi=1, doc="the share of clips on a rough heightfield "
+                       "(seeded value noise, 5 to 15 cm high)")
+
+
 #: the tables of a job file, in the order of the docs
 SECTIONS = {"job": JobInfo, "gait": Gait, "body": Body, "ik": IK, "fk": FK, "physics": Physics,
             "path": Path, "ground": Ground, "lanes": Lanes,
             "render": Render, "camera": CameraSettings, "stills": Stills, "video": Video,
-            "plots": Plots, "export": Export, "annotations": Annotations}
+            "look": Look, "plots": Plots, "export": Export, "annotations": Annotations}

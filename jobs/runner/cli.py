@@ -99,6 +99,10 @@ def _execute(args, pictures: bool) -> int:
                      allow_foreign=args.allow_nonempty_out)
     if job.sweep is not None:
         console.say(sweep_summary(result.sweep))
+    elif job.dataset is not None:
+        d = result.dataset
+        console.say(f"dataset: {d['clips']} clips ({d['kept']} kept from an earlier run), "
+                    f"{d['totals']['images']} images; its card is {out_dir}/dataset.md")
     else:
         console.say(summary_table(result.metrics))
     made = result.pictures

@@ -39,6 +39,7 @@ from mukade.render.pipeline import FramePipeline, exr_metadata
 from mukade.render.renderer import square_spp
 from mukade.render.video import VideoWriter
 from mukade.report import trackers
+from mukade.scene import style
 from mukade.scene.export import frame_mesh_bytes, frame_parts, scene_animation
 from mukade.scene.frames import Scene, SceneSettings
 from mukade.scene.gltf import trajectory_tokens
@@ -62,10 +63,16 @@ def frame_name(f: int, ext: str = "png") -> str:
 
 def scene_settings(job: Job, width: int, height: int) -> SceneSettings:
     """What a job's pictures show: its colours, lanes and camera settings."""
-    cam = job.camera
+    cam, look = job.camera, job.look
+    colour = style.parse_colour
     return SceneSettings(width=width, height=height, colours=tuple(m.colour for m in job.models),
                          lane_spacing=job.lanes.spacing, camera_mode=cam.mode,
-                         tilt_deg=cam.tilt_deg, fov_deg=cam.fov_deg)
+                         tilt_deg=cam.tilt_deg, fov_deg=cam.fov_deg, distance=cam.distance,
+                         light=style.light_of(look.sun_elevation_deg, look.sun_azimuth_deg,
+                                              look.sun_strength, look.sky,
+                                              look.sky_colour and colour(look.sky_colour)),
+                         ground=colour(look.ground_colour) if look.ground_colour
+                         else style.GROUND)
 
 
 def job_scene(job: Job, traj: Trajectory, width: int, height: int) -> Scene:

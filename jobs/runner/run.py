@@ -53,6 +53,7 @@ class RunResult:
     pictures: object = None
     sweep: dict | None = None
     robustness: dict | None = None
+    dataset: dict | None = None
 
 
 def _now() -> str:
@@ -97,6 +98,11 @@ def execute(job: Job, out_dir: Path, *, command: list[str] | None = None,
                 return run.robustness()
             if job.sweep is not None:
                 return run.sweep(pictures)
+            if job.dataset is not None:
+                from .dataset import make_dataset
+                timings, data = make_dataset(run, pictures, execute)
+                return RunResult(out=out, trajectory=None, metrics=None, timings=timings,
+                                 dataset=data)
             return run.models(pictures)
         finally:
             out.release()
@@ -111,6 +117,8 @@ def planned_outputs(job: Job, pictures: bool) -> list[str]:
     sweep's plots and best/ are claimed when they are written)."""
     if job.sweep is not None:
         return ["sweep.csv", "sweep.json"]
+    if job.dataset is not None:
+        return ["dataset.md", "dataset.json"]
     names = ["trajectory.npz", "metrics.json", "distances.csv", "distances.md", "biology.md"]
     names += [name for name, _ in physics_models(job)]
     if job.plots.enabled:
@@ -271,7 +279,8 @@ class _Run:
                          robustness=data)
 
     def manifest(self, timings: dict, render: dict | None = None,
-                 sweep: dict | None = None, robustness: dict | None = None) -> None:
+                 sweep: dict | None = None, robustness: dict | None = None,
+                 dataset: dict | None = None) -> None:
         """The last file of a run: what it was and every file it left, once the files of
         earlier runs that this one did not make are gone."""
         self.out.check_alive()
@@ -293,6 +302,7 @@ class _Run:
             "render": render,
             "sweep": sweep,
             "robustness": robustness,
+            "dataset": dataset,
             "outputs": sorted(self.out.written, key=lambda w: w["path"]),
         })
 

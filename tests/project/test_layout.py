@@ -47,8 +47,9 @@ for _i, _layer in enumerate(LAYERS):
 #: the most lines the commands (jobs/runner) may have: the machinery is the engine's, the
 #: science the analysis', the text and figures the report's (1500 for six commands; 1700
 #: since `mukade robustness`, whose settings are the format's and whose sums the analysis';
-#: 1760 since `--annotate`, whose ground truth is the renderer's and whose formats the report's)
-RUNNER_LINES = 1760
+#: 1850 since `--annotate` and `[dataset]`, whose ground truth is the renderer's, whose clips
+#: the format draws and whose formats and card the report's)
+RUNNER_LINES = 1850
 #: the most lines a function has, outside the numerical kernels of sim/
 FUNCTION_LINES = 60
 

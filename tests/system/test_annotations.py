@@ -204,3 +204,52 @@ def test_annotations_need_clean_kept_frames(tiny_job, capsys):
     job = tiny_job("annotations.enabled=true", "render.labels=false", "render.frames=false")
     assert main(["validate", str(job)]) != 0
     assert "render.frames" in capsys.readouterr().err
+
+
+DATASET = ("job.duration=0.5", "render.width=160", "render.height=90", "render.labels=false",
+           "stills.times=[]", "stills.contact_sheet=0")
+
+
+def _dataset_job(module_job, clips=2):
+    import tomllib
+
+    import tomli_w
+    path = module_job(*DATASET, name="dataset.toml")
+    raw = tomllib.loads(path.read_text())
+    raw.pop("models")
+    raw["dataset"] = {"clips": clips, "seed": 11, "models": [1, 2], "segments": [5, 8],
+                      "rough": 0.5}
+    path.write_bytes(tomli_w.dumps(raw).encode())
+    return path
+
+
+def test_a_dataset_is_the_same_for_the_same_seed_and_resumes(module_job, tmp_path,
+                                                             llvm_variant):
+    job = _dataset_job(module_job)
+    first, second = tmp_path / "first", tmp_path / "second"
+    for out in (first, second):
+        assert main(["run", str(job), "--out", str(out), "--variant", llvm_variant, "-q"]) == 0
+    card = json.loads((first / "dataset.json").read_text())
+    assert card["clips"] == 2 and card["kept"] == 0
+    clips = sorted(p.name for p in (first / "clips").iterdir())
+    assert clips == ["clip_0000", "clip_0001"]
+    models = 0
+    for clip in clips:
+        coco = json.loads((first / "clips" / clip / "annotations" / "coco.json").read_text())
+        assert len(coco["images"]) == 5
+        models += len(json.loads((first / "clips" / clip / "annotations" / "frame_00000.json"
+                                  ).read_text())["models"])
+        for p in (first / "clips" / clip).rglob("*"):
+            rel = p.relative_to(first)
+            if p.is_file() and ".mukade" not in rel.parts and p.name != "manifest.json":
+                assert (second / rel).read_bytes() == p.read_bytes(), rel
+    assert card["totals"]["images"] == 10 and card["totals"]["annotations"] == 5 * models
+    assert card["drawn"]["models in a clip"]["count"] == 2
+    assert "a dataset of 2 clips" in (first / "dataset.md").read_text()
+    # a run again keeps the finished clips; one clip removed is made again
+    import shutil
+    shutil.rmtree(second / "clips" / "clip_0001")
+    assert main(["run", str(job), "--out", str(second), "--variant", llvm_variant, "-q"]) == 0
+    assert json.loads((second / "dataset.json").read_text())["kept"] == 1
+    assert (second / "clips" / "clip_0001" / "annotations" / "coco.json").read_bytes() == \
+        (first / "clips" / "clip_0001" / "annotations" / "coco.json").read_bytes()
