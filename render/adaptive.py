@@ -97,6 +97,43 @@ def stratified_position(mi, dr, index, spp: int, seed):
     return mi.Point2f((mi.Float(x) + jx) * inv, (mi.Float(y) + jy) * inv)
 
 
+@dataclass(frozen=True)
+class SampleHits:
+    """What the samples of a frame saw: ``first`` (each pixel's first sample's ID) and
+    ``first_plane`` (None unless asked for), the depth at the pixel's centre of the plane it
+    met; then, for the refined pixels ``pixels`` (padded, a pixel may repeat), their first
+    sample's depth along the view (``first_depth``, one a refined pixel) and their ``more``
+    further samples' IDs, depths and planes, pixel by pixel (``more`` each)."""
+
+    first: np.ndarray
+    first_depth: np.ndarray
+    first_plane: np.ndarray | None
+    more: int
+    pixels: np.ndarray
+    extra: np.ndarray
+    extra_depth: np.ndarray
+    extra_plane: np.ndarray | None
+
+    def nearest(self, keep) -> tuple[np.ndarray, np.ndarray | None]:
+        """(ID, depth at the centre or None) a pixel: of the nearest of its samples whose ID
+        ``keep`` (a bool per ID) holds, else of its first sample."""
+        ids = self.first.copy()
+        plane = None if self.first_plane is None else self.first_plane.copy()
+        if not len(self.pixels):
+            return ids, plane
+        extra = self.extra.reshape(-1, self.more)
+        key = np.where(keep[extra], self.extra_depth.reshape(-1, self.more), np.inf)
+        k = np.argmin(key, axis=1)
+        at = np.arange(len(k))
+        first = ids[self.pixels]
+        nearer = key[at, k] < np.where(keep[first], self.first_depth, np.inf)
+        ids[self.pixels] = np.where(nearer, extra[at, k], first)
+        if plane is not None:
+            plane[self.pixels] = np.where(nearer, self.extra_plane.reshape(-1, self.more)[at, k],
+                                          plane[self.pixels])
+        return ids, plane
+
+
 class AdaptiveRender:
     """Renders frames of a loaded Mitsuba scene (JIT variant, the ``mukade_figure`` integrator,
     a box-filtered film) adaptively, with ``spp`` samples in a refined pixel."""
@@ -110,12 +147,20 @@ class AdaptiveRender:
         self.integrator = mi_scene.integrator()
         self.width, self.height, self.spp = width, height, spp
         self.criteria = criteria
+        #: what each sample saw, for ground truth: a function of (interaction, hit) -> an ID
+        #: per sample (set by :class:`mukade.render.annotate.Annotator`); None: not kept
+        self.label = None
+        #: whether the samples also keep the depth at their pixels' centres (``plane``)
+        self.label_plane = True
+        #: the last frame's samples' IDs and view depths (:class:`SampleHits`), if ``label``
+        self.hits: SampleHits | None = None
         if width * height * spp >= 2**32:
             raise ValueError(f"{width}x{height} at {spp} samples is over 2^32 samples a frame")
         self.stats = FrameStats(width * height, 0, 0)
 
-    def _trace(self, pixel, index, seed):
-        """Radiance of the samples ``index`` (in pixels ``pixel``), and what each one saw."""
+    def _ray(self, pixel, index, seed):
+        """The camera rays of the samples ``index`` (in pixels ``pixel``), and the pixels'
+        columns and rows."""
         mi, dr = self.mi, self.dr
         y = pixel // self.width
         x = pixel - y * self.width
@@ -124,7 +169,36 @@ class AdaptiveRender:
         film = position * mi.ScalarVector2f(1.0 / self.width, 1.0 / self.height)
         ray, _ = self.sensor.sample_ray_differential(self.sensor.shutter_open(), 0.0, film,
                                                      mi.Point2f(0.5))
-        return self.integrator.shade(self.scene, ray)
+        return ray, x, y
+
+    def _trace(self, pixel, index, seed):
+        """Radiance of the samples ``index`` (in pixels ``pixel``), what each one saw, and
+        (None unless ``label`` is set) its ID, depth and plane (:meth:`_labels`)."""
+        ray, x, y = self._ray(pixel, index, seed)
+        shaded = self.integrator.shade(self.scene, ray)
+        if self.label is None:
+            return (*shaded, None, None, None)
+        return (*shaded, *self._labels(ray, shaded[2], shaded[1], x, y))
+
+    def _labels(self, ray, si, hit, x, y):
+        """What a sample saw, for ground truth: its ID (``label``), its depth along the view,
+        and the depth at its pixel's centre of the surface it met: where the centre's ray
+        meets the plane of the sample's triangle (exact where it meets that triangle, as on
+        the ground's; the sample's own depth where that plane is edge-on)."""
+        mi, dr = self.mi, self.dr
+        view = self.sensor.world_transform() @ mi.Vector3f(0.0, 0.0, 1.0)
+        depth = dr.select(hit, si.t * dr.dot(ray.d, view), dr.inf)
+        if not self.label_plane:
+            return self.label(si, hit), depth, None
+        centre = (mi.Point2f(mi.Float(x), mi.Float(y)) + 0.5) * \
+            mi.ScalarVector2f(1.0 / self.width, 1.0 / self.height)
+        central, _ = self.sensor.sample_ray(self.sensor.shutter_open(), 0.0, centre,
+                                            mi.Point2f(0.5))
+        facing = dr.dot(central.d, si.n)
+        t = dr.dot(si.p - central.o, si.n) / facing
+        plane = dr.select(hit & (dr.abs(facing) > 1e-4) & (t > 0),
+                          t * dr.dot(central.d, view), depth)
+        return self.label(si, hit), depth, plane
 
     def _neighbour(self, pixel_x, pixel_y, dx: int, dy: int):
         mi, dr = self.mi, self.dr
@@ -161,6 +235,15 @@ class AdaptiveRender:
             grown |= dr.gather(mi.Bool, edge, self._neighbour(px, py, dx, dy))
         return grown
 
+    def _hits(self, label, depth, plane, *extra) -> SampleHits:
+        """What the frame's samples saw (:class:`SampleHits`)."""
+        def host(a):
+            return None if a is None else np.asarray(a.numpy())
+        rest = [host(a) for a in extra] if extra else [
+            np.zeros(0, np.uint32), np.zeros(0, np.uint32), np.zeros(0, np.float32),
+            None if plane is None else np.zeros(0, np.float32)]
+        return SampleHits(host(label), host(depth), host(plane), self.spp - 1, *rest)
+
     def refined_mask(self) -> np.ndarray:
         """(H, W) bool: the pixels the last frame refined."""
         mask = np.zeros(self.width * self.height, bool)
@@ -174,7 +257,8 @@ class AdaptiveRender:
         spp, n_pixels = self.spp, self.width * self.height
         seed = dr.opaque(mi.UInt32, int(seed))
         pixel = dr.arange(mi.UInt32, n_pixels)
-        colour, hit, si, normal, lit = self._trace(pixel, pixel * spp, seed)
+        colour, hit, si, normal, lit, label, depth, plane = self._trace(pixel, pixel * spp,
+                                                                        seed)
         # what a sample saw: 0 for the sky, else the shape (from 1) and the sun's visibility
         shape = (dr.reinterpret_array(mi.UInt32, si.shape) + 1 if self.criteria.shapes
                  else mi.UInt32(1))
@@ -183,7 +267,8 @@ class AdaptiveRender:
         distance = dr.select(hit, si.t, 0.0)
         normal = dr.select(hit, normal, 0.0)
         image = dr.ravel(colour)
-        dr.eval(image, key, distance, normal)
+        dr.eval(image, key, distance, normal, *(() if label is None else (label, depth)),
+                *(() if plane is None else (plane,)))
         refined = 0
         self._refined = None
         if spp > 1:
@@ -202,11 +287,19 @@ class AdaptiveRender:
             k = dr.arange(mi.UInt32, traced * more)
             which = k // more
             pixel_k = dr.gather(mi.UInt32, pixels, which)
-            extra = self._trace(pixel_k, pixel_k * spp + (k - which * more) + 1, seed)[0]
-            dr.eval(extra)
+            extra, *_, extra_label, extra_depth, extra_plane = self._trace(
+                pixel_k, pixel_k * spp + (k - which * more) + 1, seed)
+            dr.eval(extra, *(() if label is None else (extra_label, extra_depth)),
+                    *(() if extra_plane is None else (extra_plane,)))
             total = dr.block_reduce(dr.ReduceOp.Add, extra, more, mode="evaluated")
             first = dr.gather(mi.Color3f, image, pixels)
             dr.scatter(image, (first + total) / float(spp), pixels)
         dr.eval(image)
         self.stats = FrameStats(n_pixels, refined, n_pixels + traced * (spp - 1))
+        if label is not None:
+            # the first samples' depths only where they are compared, in the refined pixels
+            self.hits = self._hits(label, dr.gather(mi.Float, depth, pixels) if traced
+                                   else mi.Float(), plane, *(
+                                       (pixels, extra_label, extra_depth, extra_plane)
+                                       if traced else ()))
         return np.array(image.numpy(), copy=True).reshape(self.height, self.width, 3)

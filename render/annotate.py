@@ -1,15 +1,21 @@
 """Ground truth for pose trackers, traced through the renderer's own scene: for every frame,
 which part each pixel shows, how deep it is, and which keypoints the camera sees.
 
-One ray leaves the camera through each pixel's centre (the sensor's own ``sample_ray``, so
-the very camera the frame is rendered with) into the scene as the frame poses it (the
-meshes the renderer traces); the first surface it meets names the pixel's part (the mesh
-and the face's part, :class:`mukade.scene.keypoints.PartIds`) and gives its depth, the
-distance along the camera's view axis (OpenCV's z) in metres, infinite where the ray
-meets nothing. A keypoint is tested with a ray of its own, from the camera's centre to the
-point: it is visible when the first surface on the way belongs to the keypoint's own part
-(its segment, or its leg), or when nothing comes before the point itself, and occluded when
-another part does; a keypoint off the picture, or behind the camera, is neither.
+The masks and the depth are the frame's own camera samples: each sample's first surface is
+named by its part (the mesh and the face's part, :class:`mukade.scene.keypoints.PartIds`),
+and a pixel is the nearest part any of its samples saw (a model's part before the ground and
+the sky), at that sample's depth along the camera's view axis (OpenCV's z) in metres,
+infinite where it saw the sky. So a pixel that shows any of a model in the frame is that
+model's in the mask, and a leg a pixel wide is there as the frame draws it. A uniform render
+(whose samples Mitsuba keeps to itself) is labelled by one ray through each pixel's centre
+instead, through the sensor's own ``sample_ray``.
+
+A keypoint is tested with a ray of its own, from the camera's centre to the point, and with
+the mask: it is visible when the first surface on the way belongs to the keypoint's own part
+(its segment, or its leg; a hip is both) or nothing comes before the point itself, and the
+picture shows its part at the pixel where it lies; otherwise it is hidden (with what hides
+it, if anything does: a tip thinner than its pixel's samples is hidden by nothing). A
+keypoint off the picture, or behind the camera, is neither.
 """
 
 from __future__ import annotations
@@ -44,12 +50,13 @@ REACH = 1e-5
 @dataclass
 class FrameTruth:
     """One frame's ground truth: ``parts`` and ``instances`` (H, W) uint16 (a part's ID,
-    a model's index + 1; 0 for neither), ``depth`` (H, W) float32 metres, and ``record``, the
+    a model's index + 1; 0 for neither), ``depth`` (H, W) float32 metres (None if not asked
+    for), and ``record``, the
     frame's keypoints, stance flags, boxes and camera (plain values, for JSON)."""
 
     parts: np.ndarray
     instances: np.ndarray
-    depth: np.ndarray
+    depth: np.ndarray | None
     record: dict
 
 
@@ -69,7 +76,7 @@ class Annotator:
     """Traces a :class:`~mukade.render.renderer.FrameRenderer`'s scene (a JIT variant) for
     the ground truth of each frame it is posed at."""
 
-    def __init__(self, renderer: FrameRenderer, scene: Scene):
+    def __init__(self, renderer: FrameRenderer, scene: Scene, depth: bool = True):
         if not renderer.jit:
             raise MukadeError(f"annotations need a JIT variant (llvm_ad_rgb or cuda_ad_rgb), "
                               f"not {renderer.variant}: it traces a ray per pixel")
@@ -97,16 +104,24 @@ class Annotator:
         y = pixel // w
         self._film = (mi.Point2f(mi.Float(pixel - y * w), mi.Float(y)) + 0.5) * \
             mi.ScalarVector2f(1.0 / w, 1.0 / h)
+        # an adaptive render keeps what each of its samples saw: the masks come from them
+        renderer.label, renderer.label_plane = self.part_of, depth
+        self.depth = depth
+        self._model_part = self.instance_of > 0
+
+    def part_of(self, si, valid):
+        """The part ID of each interaction (0: the ground, the sky)."""
+        mi, dr = self.mi, self.dr
+        shape = dr.select(valid, dr.reinterpret_array(mi.UInt32, si.shape), 0)
+        base = dr.gather(mi.UInt32, self._start, shape)
+        return dr.gather(mi.UInt32, self._table, dr.select(valid, base + si.prim_index, 0))
 
     def _first(self, ray):
         """The part ID of the first surface each ray meets (0: none) and how far it is."""
         mi, dr = self.mi, self.dr
         si = self.renderer.mi_scene.ray_intersect(ray, mi.RayFlags.Minimal, False)
         valid = si.is_valid()
-        shape = dr.select(valid, dr.reinterpret_array(mi.UInt32, si.shape), 0)
-        base = dr.gather(mi.UInt32, self._start, shape)
-        part = dr.gather(mi.UInt32, self._table, dr.select(valid, base + si.prim_index, 0))
-        return part, dr.select(valid, si.t, math.inf)
+        return self.part_of(si, valid), dr.select(valid, si.t, math.inf)
 
     def pixels(self, camera) -> tuple[np.ndarray, np.ndarray]:
         """(part IDs (H, W) uint16, depth (H, W) float32) of the scene as it is posed now,
@@ -136,42 +151,69 @@ class Annotator:
         return part.numpy().astype(np.uint16), np.array(t.numpy(), np.float64), reach
 
     def frame(self, f: int) -> FrameTruth:
-        """Sample ``f``'s ground truth; the renderer must be posed at ``f``."""
+        """Sample ``f``'s ground truth; the renderer must be posed at ``f`` (and, rendering
+        adaptively, have rendered it: the masks are its samples')."""
         scene, traj = self.scene, self.scene.traj
         camera = scene.cameras[f]
-        parts, depth = self.pixels(camera)
+        hits = self.renderer.hits
+        if hits is not None:
+            ids, z = hits.nearest(self._model_part)
+            shape = (self.renderer.height, self.renderer.width)
+            parts = ids.astype(np.uint16).reshape(shape)
+            depth = None if z is None else np.asarray(z, np.float32).reshape(shape)
+        else:
+            parts, depth = self.pixels(camera)
+        if not self.depth:
+            depth = None
         instances = self.instance_of[parts]
         world = [keypoints_world(traj, m, f) for m in range(traj.models)]
-        hit, t, reach = self.cast(camera.origin, np.concatenate(world))
+        every = np.concatenate(world)
+        hit, t, reach = self.cast(camera.origin, every)
+        local, pixels = project(camera, every)
         models, at = [], 0
         for m, points in enumerate(world):
-            k = len(points)
-            visibility = self.visibility(camera, m, points, hit[at:at + k], t[at:at + k],
-                                         reach[at:at + k])
-            models.append(self._model_record(camera, m, f, points, visibility, instances))
-            at += k
+            k = slice(at, at + len(points))
+            visibility, hidden_by = self.visibility(camera, m, local[k], pixels[k], hit[k],
+                                                    t[k], reach[k], parts)
+            models.append(self._model_record(m, f, points, local[k], pixels[k], visibility,
+                                             instances))
+            models[-1]["hidden_by"] = hidden_by.tolist()
+            at += len(points)
         record = {"frame": int(f), "time_s": float(traj.time[f]),
                   "width": self.renderer.width, "height": self.renderer.height,
                   "camera": camera_record(camera), "models": models}
         return FrameTruth(parts, instances, depth, record)
 
-    def visibility(self, camera, m: int, points: np.ndarray, hit: np.ndarray, t: np.ndarray,
-                   reach: np.ndarray) -> np.ndarray:
-        """(K,) COCO's flag of each of model ``m``'s keypoints: 2 seen, 1 hidden by another
-        part, 0 off the picture or behind the camera."""
-        local, pixels = project(camera, points)
+    def visibility(self, camera, m: int, local: np.ndarray, pixels: np.ndarray,
+                   hit: np.ndarray, t: np.ndarray, reach: np.ndarray, parts: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray]:
+        """(K,) COCO's flag of each of model ``m``'s keypoints (2 seen, 1 hidden, 0 off the
+        picture or behind the camera) and (K,) what hides each (the part ID of the first
+        surface on the way to it; 0 the ground; -1 nothing).
+
+        A keypoint is seen when nothing else lies in front of it (its ray meets its own part
+        first, or nothing before the point) and the picture shows its part where it lies (the
+        mask at its pixel); a tip thinner than its pixel's samples can see is hidden, though
+        nothing hides it (-1). ``local``, ``pixels``: the keypoints in the camera and on the
+        picture (:func:`mukade.scene.keypoints.project`); ``hit``, ``t``, ``reach``:
+        :meth:`cast`'s; ``parts``: the frame's part IDs."""
         inside = (local[:, 2] > 0) & np.all(pixels >= 0, axis=1) & \
             (pixels[:, 0] < camera.width) & (pixels[:, 1] < camera.height)
         own = self.ids.of_keypoints(m)
         mine = ((hit[:, None] == own) & (own > 0)).any(axis=1)
-        passed = t >= reach * (1 - REACH) - 1e-6
-        flags = np.where(mine | passed, VISIBLE, OCCLUDED)
-        return np.where(inside, flags, OUTSIDE).astype(np.int64)
+        clear = mine | (t >= reach * (1 - REACH) - 1e-6)
+        at = np.floor(np.where(inside[:, None], pixels, 0)).astype(np.int64)
+        seen = parts[at[:, 1], at[:, 0]]
+        shown = ((seen[:, None] == own) & (own > 0)).any(axis=1)
+        flags = np.where(clear & shown, VISIBLE, OCCLUDED)
+        hidden_by = np.where(clear, -1, hit.astype(np.int64))
+        return (np.where(inside, flags, OUTSIDE).astype(np.int64),
+                np.where(inside, hidden_by, -1))
 
-    def _model_record(self, camera, m: int, f: int, points: np.ndarray,
-                      visibility: np.ndarray, instances: np.ndarray) -> dict:
+    def _model_record(self, m: int, f: int, points: np.ndarray, local: np.ndarray,
+                      pixels: np.ndarray, visibility: np.ndarray, instances: np.ndarray
+                      ) -> dict:
         traj = self.scene.traj
-        local, pixels = project(camera, points)
         mask = instances == m + 1
         area = int(mask.sum())
         box = None
@@ -189,7 +231,7 @@ class Annotator:
 def rle(mask: np.ndarray) -> dict:
     """A mask (H, W) bool as COCO's compressed run-length encoding (pycocotools')."""
     from pycocotools import mask as coco_mask
-    code = coco_mask.encode(np.asfortranarray(mask.astype(np.uint8)))
+    code = coco_mask.encode(np.asfortranarray(mask.view(np.uint8)))
     return {"size": [int(x) for x in code["size"]], "counts": code["counts"].decode("ascii")}
 
 

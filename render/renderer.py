@@ -105,6 +105,12 @@ class FrameRenderer:
         self.last_adaptive: AdaptiveRender | None = None
         #: what the last frame cost (samples traced, pixels refined)
         self.stats = FrameStats(self.width * self.height, 0, 0)
+        #: an ID for what each camera sample saw (a function of the interaction and whether
+        #: it hit), kept by adaptive renders in ``hits`` (see :class:`.adaptive.SampleHits`)
+        self.label = None
+        #: whether the samples also keep the depth at their pixels' centres
+        self.label_plane = True
+        self.hits = None
 
     def _transform(self, camera: Camera, scalar: bool):
         T = self.mi.ScalarTransform4f if scalar else self.mi.Transform4f
@@ -148,9 +154,12 @@ class FrameRenderer:
                 self._adaptive[spp] = AdaptiveRender(self.mi, self.mi_scene, self.width,
                                                      self.height, spp)
             adaptive = self.last_adaptive = self._adaptive[spp]
+            adaptive.label, adaptive.label_plane = self.label, self.label_plane
             image = adaptive.render(seed)
             self.stats = adaptive.stats
+            self.hits = adaptive.hits if self.label is not None else None
             return image
+        self.hits = None
         img = self.mi.render(self.mi_scene, seed=int(seed), spp=spp)
         self.stats = FrameStats(n_pixels, n_pixels if spp > 1 else 0, n_pixels * spp)
         return np.array(img, dtype=np.float32, copy=True)

@@ -46,8 +46,9 @@ def card(job, data: dict) -> str:
              f"Made by mukade from `[dataset]` with seed {data['seed']}: each clip is a run of "
              f"its own under `clips/` ({job.info.duration:g} s at {job.info.fps} fps, "
              f"{job.render.resolved()[0]}x{job.render.resolved()[1]}), annotated "
-             "(`annotations/`, `masks/`, `depth/`, `dlc/` in each). The same seed makes the "
-             "same clips, bit for bit on one machine.", "", "## Counts", "",
+             "(`annotations/`, `masks/`, `dlc/` in each"
+             f"{', and `depth/`' if job.annotations.depth else ''}). The same seed makes "
+             "the same clips, bit for bit on one machine.", "", "## Counts", "",
              "| what | count |", "|---|---|",
              f"| clips | {data['clips']} |", f"| images (frames) | {t.get('images', 0)} |",
              f"| annotations (a model on a frame) | {t.get('annotations', 0)} |",

@@ -423,8 +423,9 @@ class Annotations:
                          "coordinates with their visibility, stance flags, boxes, camera), "
                          "`masks/` (16-bit part and instance IDs) and the formats below; needs "
                          "`render.frames` and no `render.labels`; `--annotate`")
-    depth: bool = flag(True, doc="also `depth/depth_NNNNN.exr`: metres along the view (OpenCV's "
-                       "z), 32-bit float, infinite where a pixel shows the sky")
+    depth: bool = flag(False, doc="also `depth/depth_NNNNN.exr`: metres along the view (OpenCV's "
+                       "z) at each pixel's centre, 32-bit float, infinite where a pixel shows "
+                       "the sky (about 0.2 MB a 960x540 frame, and 7 % more time a frame)")
     coco: bool = flag(True, doc="`annotations/coco.json`: COCO keypoints (one category per "
                       "body plan, RLE masks, boxes, the skeleton)")
     dlc: bool = flag(True, doc="`dlc/`: a multi-animal DeepLabCut project (`config.yaml`, "

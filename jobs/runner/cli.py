@@ -42,6 +42,7 @@ def cmd_validate(args) -> int:
             status = max(status, exc.status)
             continue
         what = (f"a sweep of {job.sweep.count} simulations" if job.sweep is not None
+                else f"a dataset of {job.dataset.clips} clips" if job.dataset is not None
                 else f"{len(job.models)} model(s)")
         args.console.say(f"ok: {text}: job '{job.name}', {what}, {job.info.duration:g} s at "
                          f"{job.info.fps} fps ({job.info.frames} frames)")
@@ -54,6 +55,7 @@ def _describe(console: Console, job, out_dir: Path | None = None,
     """--verbose: the settings a job runs with."""
     detail = console.detail
     what = (f"a sweep of {job.sweep.count} simulations" if job.sweep is not None
+            else f"a dataset of {job.dataset.clips} clips" if job.dataset is not None
             else f"{len(job.models)} model(s): {', '.join(m.label for m in job.models)}")
     where = ""
     if out_dir is not None and options is not None:

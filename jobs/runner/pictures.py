@@ -185,7 +185,7 @@ class FrameWorker:
         self.pipeline = job_pipeline(plan.job, plan.traj, plan.variant, plan.width,
                                      plan.height, plan.spp, threads=1, sampling=plan.sampling)
         self.folders = HeldFolders(Path(plan.out_root), plan.folders)
-        self.annotator = (Annotator(self.pipeline.renderer, self.pipeline.scene)
+        self.annotator = (Annotator(self.pipeline.renderer, self.pipeline.scene, plan.depth)
                           if plan.truth else None)
 
     @staticmethod

@@ -21,7 +21,7 @@ pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
 #: model's pixels have no other channel, and the ground and its lines are near grey
 ANNOTATED = ("job.duration=1.0", "body.segments=10", "render.width=480",
              "render.height=270", "render.spp=4", "models[0].colour=#ff0000",
-             "models[1].colour=#0000ff", "camera.tilt_deg=35")
+             "models[1].colour=#0000ff", "camera.tilt_deg=35", "annotations.depth=true")
 
 
 def annotate(job, out, llvm_variant, *extra):
@@ -40,7 +40,7 @@ def records(out):
     return [json.loads(p.read_text()) for p in sorted((out / "annotations").glob("frame_*.json"))]
 
 
-def ids(out, kind, f):
+def ids_image(out, kind, f):
     return (read_image(out / "masks" / f"{kind}_{f:05d}.png")[..., 0] * 65535.0 + 0.5
             ).astype(np.int64)
 
@@ -59,68 +59,75 @@ def test_every_frame_has_its_ground_truth(annotated):
         assert np.array(r["camera"]["K"]).shape == (3, 3)
     depth = read_image(out / "depth" / "depth_00004.exr")
     assert depth.shape == (270, 480, 1) and depth.dtype == np.float32
-    parts = ids(out, "part", 4)
+    parts = ids_image(out, "part", 4)
     ground = parts == 0
     assert np.all(depth[~ground] > 0) and np.all(np.isfinite(depth[..., 0]))
     # the depth of a body pixel is its keypoints' camera z to within the body's size
     m = recs[4]["models"][0]
     z = np.array(m["camera"])[:, 2]
-    inst = ids(out, "instance", 4)
+    inst = ids_image(out, "instance", 4)
     assert depth[inst == 1].min() > z.min() - 1.5 and depth[inst == 1].max() < z.max() + 1.5
 
 
 def _on_part(out, recs):
-    """For each seen and each hidden keypoint (by kind: tips on their part's outline, or
-    inside their parts), whether the pixel it falls in shows one of its own parts."""
+    """For each keypoint on the picture, by kind (``tip``: the head, the tail and the feet, on
+    their parts' outlines; ``inside``: joints and segments' centres), its flag, what its own
+    ray found in front of it (-1 nothing) and whether the pixel it falls in shows its part."""
     legend = json.loads((out / "annotations" / "legend.json").read_text())
-    own_names = {}
-    for row in legend["parts"][1:]:
-        own_names[(row["model"], row["part"])] = row["id"]
-    seen, hidden = {"tip": [], "inside": []}, []
+    ids = {(row["model"], row["part"]): row["id"] for row in legend["parts"][1:]}
     names = keypoint_names(10)
+    rows = []
     for r in recs:
-        parts = ids(out, "part", r["frame"]).astype(int)
+        parts = ids_image(out, "part", r["frame"])
         for m in r["models"]:
-            for k, (xy, v) in enumerate(zip(m["pixels"], m["visibility"])):
+            for k, (xy, v, by) in enumerate(zip(m["pixels"], m["visibility"], m["hidden_by"])):
                 if v == 0:
                     continue
                 name = names[k]
                 segment = "segment09" if name == "tail" else "segment00" if name == "head" \
                     else name[:9]
-                own = {own_names[(m["model"], segment)]} if not name.count("_") or \
-                    name.endswith("L0") else set()
+                own = set()
+                if name.count("_") == 0 or name.endswith("L0"):
+                    own.add(ids[(m["model"], segment)])
                 if name.count("_"):
-                    own.add(own_names[(m["model"], "_".join(name.split("_")[:2]))])
-                x, y = int(xy[0]), int(xy[1])
-                if v == 1:
-                    hidden.append(parts[y, x] in own)
-                    continue
+                    own.add(ids[(m["model"], "_".join(name.split("_")[:2]))])
                 tip = name in ("head", "tail") or name.endswith("foot")
-                near = parts[max(y - 2, 0):y + 3, max(x - 2, 0):x + 3] if tip else parts[y, x]
-                seen["tip" if tip else "inside"].append(bool(np.isin(near, list(own)).any()))
-    return seen, hidden
+                rows.append(("tip" if tip else "inside", v, by,
+                             parts[int(xy[1]), int(xy[0])] in own))
+    return rows
 
 
 def test_a_seen_keypoint_lies_on_its_part_and_a_hidden_one_does_not(annotated):
-    seen, hidden = _on_part(annotated, records(annotated))
-    # a keypoint inside its part (a joint, a segment's centre) falls on a pixel of its part; a
-    # tip (head, tail, foot) lies on its part's outline, where a pixel's centre ray sees its
-    # part about half the time: within 2 px (a leg is a pixel or two wide at 480 x 270)
-    assert len(seen["inside"]) > 1000 and np.mean(seen["inside"]) >= 0.99
-    assert len(seen["tip"]) > 100 and np.mean(seen["tip"]) >= 0.99
+    rows = _on_part(annotated, records(annotated))
+    seen = [on for _, v, _, on in rows if v == 2]
+    # seen: nothing in front of it, and the picture shows its part where it lies
+    assert len(seen) > 1000 and all(seen)
+    # the keypoint's own ray and the frame's samples agree: where nothing lies in front of a
+    # joint or a segment's centre, its pixel shows its part; a tip lies on its part's
+    # outline, which a pixel's samples may miss (it is then hidden by nothing, -1)
+    clear = [on for kind, _, by, on in rows if kind == "inside" and by == -1]
+    assert len(clear) > 1000 and np.mean(clear) >= 0.99
+    tips = [on for kind, _, by, on in rows if kind == "tip" and by == -1]
+    assert len(tips) > 100 and np.mean(tips) >= 0.8
+    # hidden by another part: its pixel shows something else
+    hidden = [on for _, v, by, on in rows if by >= 0]
     assert len(hidden) > 100 and np.mean(hidden) <= 0.05
+    assert all(v == 1 for _, v, by, _ in rows if by >= 0)
 
 
 def test_the_masks_are_the_frames_silhouettes(annotated):
     out = annotated
     for f in (0, 5, 9):
         rgb = read_image(out / "frames" / f"frame_{f:05d}.png")
-        inst = ids(out, "instance", f).astype(int)
-        red = (rgb[..., 0] > 2 * (rgb[..., 1] + rgb[..., 2]) + 0.02)
-        blue = (rgb[..., 2] > 2 * (rgb[..., 0] + rgb[..., 1]) + 0.02)
+        inst = ids_image(out, "instance", f).astype(int)
+        # a pixel tinted by a model: its channel above the others by 2 levels (the ground is
+        # greener than red or blue, the lines white)
+        red = rgb[..., 0] > np.maximum(rgb[..., 1], rgb[..., 2]) + 2 / 255
+        blue = rgb[..., 2] > np.maximum(rgb[..., 0], rgb[..., 1]) + 2 / 255
         drawn = np.where(red, 1, np.where(blue, 2, 0))
-        # away from an outline (the mask the same in a pixel's 3 x 3), the frame and the mask
-        # agree everywhere; on it, a frame's samples and the mask's centre ray may differ
+        # a pixel is in a model's mask where any of the frame's samples saw the model: away
+        # from an outline (the mask the same in a pixel's 3 x 3) the frame and the mask agree
+        # everywhere; on it, a sample that grazed a model may tint a pixel by less than that
         pad = np.pad(inst, 1, mode="edge")
         flat = np.all([pad[1 + dy:1 + dy + inst.shape[0], 1 + dx:1 + dx + inst.shape[1]] == inst
                        for dy in (-1, 0, 1) for dx in (-1, 0, 1)], axis=0)
@@ -151,7 +158,7 @@ def test_coco_loads_with_pycocotools(annotated):
         assert np.allclose(kp[on, :2], np.array(m["pixels"])[on], atol=1e-9)
         assert ann["num_keypoints"] == on.sum()
         mask = coco.annToMask(ann).astype(bool)
-        assert np.array_equal(mask, ids(out, "instance", f).astype(int) == ann["track_id"] + 1)
+        assert np.array_equal(mask, ids_image(out, "instance", f) == ann["track_id"] + 1)
         assert ann["area"] == mask.sum() == coco_mask.area(ann["segmentation"])
         x, y, w, h = ann["bbox"]
         rows, cols = np.nonzero(mask)
