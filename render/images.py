@@ -91,6 +91,33 @@ def _decodes_to(expected: np.ndarray):
     return check
 
 
+def _spec(pixels: np.ndarray, fmt: str, channels, attributes, whole: bool):
+    """(the ImageSpec of an image file of ``pixels``, the numpy type it keeps): see
+    :func:`write_image`."""
+    exr = fmt == "exr"
+    kept = (np.float32 if whole else np.float16) if exr else \
+        (np.uint16 if pixels.dtype == np.uint16 else np.uint8)
+    dtype = getattr(oiio, PIXEL_TYPES[np.dtype(kept)])
+    # written straight to an ImageOutput (the same bytes as through an ImageBuf, a 16-bit PNG
+    # in a quarter of the time)
+    spec = oiio.ImageSpec(pixels.shape[1], pixels.shape[0], pixels.shape[2], dtype)
+    if channels is not None:
+        spec.channelnames = tuple(channels)
+    if exr:
+        # a whole float (depth) at zlib's fastest level: 20 % quicker, 9 % larger
+        spec.attribute("compression", "zip:1" if whole else "zip")
+        spec.attribute("DateTime", "")        # no date: the same pixels, the same bytes
+    elif fmt == "png":
+        # no row filter: rendered frames have large flat areas, where zlib alone packs
+        # better than libpng's adaptive filters (a preview frame: 4.5 ms and 60 kB against
+        # 17 ms and 71 kB), and zlib level 3 is fast with little lost against 6
+        spec.attribute("png:compressionLevel", 3)
+        spec.attribute("png:filter", PNG_FILTER_NONE)
+    for name, value in (attributes or {}).items():
+        _attribute(spec, name, value)
+    return spec, kept
+
+
 def write_image(path: Path, pixels: np.ndarray, fileformat: str | None = None,
                 attributes: dict | None = None, tmp_folder: Path | None = None,
                 make_folder: bool = True, on_verified=None, place=None,
@@ -115,27 +142,7 @@ def write_image(path: Path, pixels: np.ndarray, fileformat: str | None = None,
     tmp = temporary_path(path, tmp_folder)
     tmp = tmp.with_name(tmp.name + f".{fmt}")        # OpenImageIO picks the format by suffix
     pixels = np.ascontiguousarray(pixels)
-    exr = fmt == "exr"
-    kept = (np.float32 if whole else np.float16) if exr else \
-        (np.uint16 if pixels.dtype == np.uint16 else np.uint8)
-    dtype = getattr(oiio, PIXEL_TYPES[np.dtype(kept)])
-    # straight to an ImageOutput (the same bytes as through an ImageBuf, a 16-bit PNG in a
-    # quarter of the time)
-    spec = oiio.ImageSpec(pixels.shape[1], pixels.shape[0], pixels.shape[2], dtype)
-    if channels is not None:
-        spec.channelnames = tuple(channels)
-    if exr:
-        # a whole float (depth) at zlib's fastest level: 20 % quicker, 9 % larger
-        spec.attribute("compression", "zip:1" if whole else "zip")
-        spec.attribute("DateTime", "")        # no date: the same pixels, the same bytes
-    elif fmt == "png":
-        # no row filter: rendered frames have large flat areas, where zlib alone packs
-        # better than libpng's adaptive filters (a preview frame: 4.5 ms and 60 kB against
-        # 17 ms and 71 kB), and zlib level 3 is fast with little lost against 6
-        spec.attribute("png:compressionLevel", 3)
-        spec.attribute("png:filter", PNG_FILTER_NONE)
-    for name, value in (attributes or {}).items():
-        _attribute(spec, name, value)
+    spec, kept = _spec(pixels, fmt, channels, attributes, whole)
     expected = pixels.astype(kept, copy=False)
     writing.append(tmp)
     try:
