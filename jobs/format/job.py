@@ -285,6 +285,14 @@ def _cross_checks(job: Job, problems: Problems) -> None:
                      'render.sampling = "uniform"')
     _model_checks(job, problems)
     _world_checks(job, problems)
+    if job.annotations.enabled or job.dataset is not None:
+        longest = int(job.dataset.segments[1]) if job.dataset is not None else max(
+            (m.body.segments for m in job.models), default=0)
+        if job.annotations.sleap and longest > SLEAP_SEGMENTS:
+            problems.add("annotations.sleap", f"true, but a body of {longest} segments has "
+                         f"{2 + 9 * longest} keypoints, more than a SLEAP file's skeleton "
+                         f"holds ({SLEAP_SEGMENTS} segments); expected annotations.sleap = "
+                         "false for bodies this long")
     if job.annotations.enabled:
         if not job.render.frames:
             problems.add("render.frames", "false, but annotations label the frames; expected "
@@ -294,6 +302,10 @@ def _cross_checks(job: Job, problems: Problems) -> None:
                          "annotated bodies; expected false with annotations.enabled "
                          "(--annotate sets both)")
 
+
+#: the longest body whose keypoints a SLEAP file's skeleton holds (sleap-io 0.9 keeps the
+#: skeleton in one HDF5 attribute of at most 64 kB; measured)
+SLEAP_SEGMENTS = 54
 
 #: the tightest bend of a course, in leg spans (``hip_offset + leg_reach``) of its widest model
 RADIUS_SPANS = 5.0

@@ -260,3 +260,12 @@ def test_a_dataset_is_the_same_for_the_same_seed_and_resumes(module_job, tmp_pat
     assert json.loads((second / "dataset.json").read_text())["kept"] == 1
     assert (second / "clips" / "clip_0001" / "annotations" / "coco.json").read_bytes() == \
         (first / "clips" / "clip_0001" / "annotations" / "coco.json").read_bytes()
+
+
+def test_a_body_too_long_for_sleap_is_refused_up_front(tiny_job, capsys):
+    job = tiny_job("annotations.enabled=true", "render.labels=false", "body.segments=60")
+    assert main(["validate", str(job)]) != 0
+    assert "annotations.sleap" in capsys.readouterr().err
+    job = tiny_job("annotations.enabled=true", "render.labels=false", "body.segments=60",
+                   "annotations.sleap=false")
+    assert main(["validate", str(job)]) == 0
