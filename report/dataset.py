@@ -42,8 +42,9 @@ def card(job, data: dict) -> str:
     """The dataset card (markdown) of :func:`summary`'s figures."""
     d = job.dataset
     t = data["totals"]
-    lines = [f"# {job.info.title or job.name}: a dataset of {data['clips']} clips", "",
-             f"Made by mukade from `[dataset]` with seed {data['seed']}: each clip is a run of "
+    lines = [f"# {job.info.title or job.name}", "",
+             f"A dataset of {data['clips']} clips, made by mukade from `[dataset]` with seed "
+             f"{data['seed']}: each clip is a run of "
              f"its own under `clips/` ({job.info.duration:g} s at {job.info.fps} fps, "
              f"{job.render.resolved()[0]}x{job.render.resolved()[1]}), annotated "
              "(`annotations/`, `masks/`, `dlc/` in each"
@@ -53,7 +54,8 @@ def card(job, data: dict) -> str:
              f"| clips | {data['clips']} |", f"| images (frames) | {t.get('images', 0)} |",
              f"| annotations (a model on a frame) | {t.get('annotations', 0)} |",
              f"| keypoints seen (v = 2) | {t.get('seen', 0)} |",
-             f"| keypoints hidden by another part (v = 1) | {t.get('hidden', 0)} |",
+             f"| keypoints hidden (v = 1: behind another part or the ground, or a tip that "
+             f"its pixel's samples miss) | {t.get('hidden', 0)} |",
              f"| keypoints off the picture (v = 0) | {t.get('outside', 0)} |", "",
              "## What was drawn", "",
              "| setting | span asked | drawn | min | median | max |", "|---|---|---|---|---|---|"]
