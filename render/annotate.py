@@ -51,8 +51,8 @@ REACH = 1e-5
 class FrameTruth:
     """One frame's ground truth: ``parts`` and ``instances`` (H, W) uint16 (a part's ID,
     a model's index + 1; 0 for neither), ``depth`` (H, W) float32 metres (None if not asked
-    for), and ``record``, the
-    frame's keypoints, stance flags, boxes and camera (plain values, for JSON)."""
+    for), and ``record``, the frame's keypoints, stance flags, boxes and camera (plain values,
+    for JSON)."""
 
     parts: np.ndarray
     instances: np.ndarray
@@ -99,11 +99,7 @@ class Annotator:
             size += len(faces)
         self._start = mi.UInt32(start)
         self._table = mi.UInt32(np.concatenate(tables).astype(np.uint32))
-        w, h = renderer.width, renderer.height
-        pixel = dr.arange(mi.UInt32, w * h)
-        y = pixel // w
-        self._film = (mi.Point2f(mi.Float(pixel - y * w), mi.Float(y)) + 0.5) * \
-            mi.ScalarVector2f(1.0 / w, 1.0 / h)
+        self._film = None            # the pixels' centres, for a uniform render's labels
         # an adaptive render keeps what each of its samples saw: the masks come from them
         renderer.label, renderer.label_plane = self.part_of, depth
         self.depth = depth
@@ -127,17 +123,23 @@ class Annotator:
         """(part IDs (H, W) uint16, depth (H, W) float32) of the scene as it is posed now,
         through each pixel's centre."""
         mi, dr = self.mi, self.dr
+        w, h = self.renderer.width, self.renderer.height
+        if self._film is None:
+            pixel = dr.arange(mi.UInt32, w * h)
+            y = pixel // w
+            self._film = (mi.Point2f(mi.Float(pixel - y * w), mi.Float(y)) + 0.5) * \
+                mi.ScalarVector2f(1.0 / w, 1.0 / h)
         sensor = self.renderer.mi_scene.sensors()[0]
         ray, _ = sensor.sample_ray(0.0, 0.0, self._film, mi.Point2f(0.5))
         part, t = self._first(ray)
         view = mi.ScalarVector3f(np.asarray(camera.axes[2], dtype=np.float64).tolist())
         depth = t * dr.dot(ray.d, view)
         dr.eval(part, depth)
-        shape = (self.renderer.height, self.renderer.width)
-        return (part.numpy().astype(np.uint16).reshape(shape),
-                np.array(depth.numpy(), dtype=np.float32).reshape(shape))
+        return (part.numpy().astype(np.uint16).reshape(h, w),
+                np.array(depth.numpy(), dtype=np.float32).reshape(h, w))
 
-    def cast(self, origin: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def cast(self, origin: np.ndarray, points: np.ndarray
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(part ID (K,), distance (K,)) of the first surface on the way from ``origin`` to
         each of ``points`` (K, 3), and each point's own distance, (K,)."""
         mi, dr = self.mi, self.dr
@@ -277,12 +279,15 @@ def truth_legend(traj) -> dict:
         "keypoints": {str(n): keypoint_names(n) for n in plans},
         "skeleton": {str(n): [list(e) for e in skeleton(n)] for n in plans},
         "visibility": {"0": "off the picture or behind the camera",
-                       "1": "hidden by another part", "2": "seen"},
+                       "1": "hidden: behind another part or the ground (hidden_by, its ID), or "
+                            "not shown at its pixel (hidden_by -1)",
+                       "2": "seen: nothing in front of it, and its pixel shows its part"},
         "conventions": {
             "pixels": "continuous, (0, 0) the top left corner of the top left pixel",
             "camera": "OpenCV: x right, y down, z along the view; pixel = K (x/z, y/z, 1)",
             "world": "mukade's: z up, metres; the run starts along +y",
-            "depth": "metres along the view axis (camera z), infinite where a pixel shows "
-                     "the sky",
+            "depth": "metres along the view axis (camera z) at the pixel's centre, infinite "
+                     "where a pixel shows the sky",
             "masks": "16-bit PNG: part IDs (parts) and model index + 1 (instances), 0 for "
-                     "neither; one ray through each pixel's centre"}}
+                     "neither; a pixel is the nearest part any of the frame's samples in it "
+                     "saw (a uniform render: its centre's ray)"}}

@@ -5,18 +5,19 @@ from __future__ import annotations
 
 import numpy as np
 
-#: the drawn settings the card summarises: (name, how to read it from a clip's job)
+#: the drawn settings the card summarises: (name, its span in ``[dataset]``, how to read what
+#: a clip's job drew)
 DRAWN = (
-    ("models in a clip", lambda c: [len(c.models)]),
-    ("segments of a model", lambda c: [m.body.segments for m in c.models]),
-    ("walk weight", lambda c: [m.walk for m in c.models]),
-    ("undulation weight", lambda c: [m.undulation for m in c.models]),
-    ("sun elevation (degrees)", lambda c: [c.look.sun_elevation_deg]),
-    ("sun azimuth (degrees)", lambda c: [c.look.sun_azimuth_deg]),
-    ("sky light", lambda c: [c.look.sky]),
-    ("camera tilt (degrees)", lambda c: [c.camera.tilt_deg]),
-    ("camera field of view (degrees)", lambda c: [c.camera.fov_deg]),
-    ("camera distance (times)", lambda c: [c.camera.distance]),
+    ("models in a clip", "models", lambda c: [len(c.models)]),
+    ("segments of a model", "segments", lambda c: [m.body.segments for m in c.models]),
+    ("walk weight", "walk", lambda c: [m.walk for m in c.models]),
+    ("undulation weight", "undulation", lambda c: [m.undulation for m in c.models]),
+    ("sun elevation (degrees)", "sun_elevation_deg", lambda c: [c.look.sun_elevation_deg]),
+    ("sun azimuth (degrees)", "sun_azimuth_deg", lambda c: [c.look.sun_azimuth_deg]),
+    ("sky light", "sky", lambda c: [c.look.sky]),
+    ("camera tilt (degrees)", "tilt_deg", lambda c: [c.camera.tilt_deg]),
+    ("camera field of view (degrees)", "fov_deg", lambda c: [c.camera.fov_deg]),
+    ("camera distance (times)", "distance", lambda c: [c.camera.distance]),
 )
 
 
@@ -25,7 +26,7 @@ def summary(job, clips: list, counts: list[dict]) -> dict:
     seen and hidden, from each clip's COCO file) and the drawn settings' spread."""
     totals = {key: int(sum(c[key] for c in counts)) for key in counts[0]} if counts else {}
     drawn = {}
-    for name, read in DRAWN:
+    for name, _, read in DRAWN:
         values = np.array([v for clip in clips for v in read(clip)], dtype=np.float64)
         drawn[name] = {"count": int(values.size), "min": float(values.min()),
                        "median": float(np.median(values)), "max": float(values.max())}
@@ -59,14 +60,8 @@ def card(job, data: dict) -> str:
              f"| keypoints off the picture (v = 0) | {t.get('outside', 0)} |", "",
              "## What was drawn", "",
              "| setting | span asked | drawn | min | median | max |", "|---|---|---|---|---|---|"]
-    asked = {"models in a clip": d.models, "segments of a model": d.segments,
-             "walk weight": d.walk, "undulation weight": d.undulation,
-             "sun elevation (degrees)": d.sun_elevation_deg,
-             "sun azimuth (degrees)": d.sun_azimuth_deg, "sky light": d.sky,
-             "camera tilt (degrees)": d.tilt_deg, "camera field of view (degrees)": d.fov_deg,
-             "camera distance (times)": d.distance}
-    for name, s in data["drawn"].items():
-        lo, hi = asked[name]
+    for name, key, _ in DRAWN:
+        s, (lo, hi) = data["drawn"][name], getattr(d, key)
         lines.append(f"| {name} | {lo:g} to {hi:g} | {s['count']} | {s['min']:.4g} | "
                      f"{s['median']:.4g} | {s['max']:.4g} |")
     lines += ["", "Each model's colour is a random hue; the ground's colour a random grey of "

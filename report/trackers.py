@@ -25,7 +25,7 @@ import numpy as np
 from mukade.errors import MukadeError
 from mukade.files import finish, json_safe, temporary_path
 from mukade.render.annotate import truth_files, truth_legend
-from mukade.scene.keypoints import keypoint_names, skeleton
+from mukade.scene.keypoints import keypoint_names, segments_of, skeleton
 
 #: the scorer's name in DeepLabCut's files
 SCORER = "mukade"
@@ -41,14 +41,10 @@ def plans(records: list[dict]) -> list[int]:
     """The body plans (segment counts) of the run's models, in order of first appearance."""
     out: list[int] = []
     for model in records[0]["models"]:
-        n = _segments(len(model["visibility"]))
+        n = segments_of(len(model["visibility"]))
         if n not in out:
             out.append(n)
     return out
-
-
-def _segments(keypoints: int) -> int:
-    return (keypoints - 2) // 9
 
 
 def coco(records: list[dict], title: str) -> dict:
@@ -69,11 +65,11 @@ def coco(records: list[dict], title: str) -> dict:
             v = np.asarray(model["visibility"])
             if model["area"] == 0 and not np.any(v):
                 continue
-            xy = np.array([p for p in model["pixels"]], dtype=np.float64)
+            xy = np.array(model["pixels"], dtype=np.float64)
             flat = np.column_stack([np.where(v[:, None] > 0, xy, 0.0), v]).ravel()
             annotations.append({
                 "id": len(annotations) + 1, "image_id": image_id,
-                "category_id": cats.index(_segments(len(v))) + 1,
+                "category_id": cats.index(segments_of(len(v))) + 1,
                 "keypoints": [float(x) if i % 3 < 2 else int(x) for i, x in enumerate(flat)],
                 "num_keypoints": int(np.count_nonzero(v)),
                 "bbox": model["bbox"] or [0, 0, 0, 0], "area": model["area"],
@@ -97,24 +93,34 @@ def _seen(model: dict) -> np.ndarray:
     return xy
 
 
+def _on_largest(records: list[dict]):
+    """(the largest body plan, its keypoint names, and a function that lays a model's seen
+    keypoints on them: (K, 2) pixels, NaN where the model has no such keypoint or does not
+    see it)."""
+    largest = max(plans(records))
+    names = keypoint_names(largest)
+    column = {name: k for k, name in enumerate(names)}
+    where = {n: [column[name] for name in keypoint_names(n)] for n in plans(records)}
+
+    def laid(model: dict) -> np.ndarray:
+        points = np.full((len(names), 2), np.nan)
+        points[where[segments_of(len(model["visibility"]))]] = _seen(model)
+        return points
+    return largest, names, laid
+
+
 def dlc_files(records: list[dict], task: str) -> dict[str, bytes]:
     """A multi-animal DeepLabCut project's own files: ``config.yaml`` and
     ``labeled-data/video/CollectedData_mukade.csv`` (its images are the frames, named as
     the CSV's rows)."""
     import pandas as pd
     import yaml
-    largest = max(plans(records))
-    parts = keypoint_names(largest)
+    largest, parts, laid = _on_largest(records)
     individuals = [m["label"] for m in records[0]["models"]]
     columns = pd.MultiIndex.from_tuples(
         [(SCORER, ind, part, c) for ind in individuals for part in parts for c in ("x", "y")],
         names=["scorer", "individuals", "bodyparts", "coords"])
-    rows = np.full((len(records), len(individuals), len(parts), 2), np.nan)
-    column = {name: k for k, name in enumerate(parts)}
-    where = {n: [column[name] for name in keypoint_names(n)] for n in plans(records)}
-    for r, rec in enumerate(records):
-        for i, model in enumerate(rec["models"]):
-            rows[r, i, where[_segments(len(model["visibility"]))]] = _seen(model)
+    rows = np.stack([np.stack([laid(model) for model in rec["models"]]) for rec in records])
     rows = rows.reshape(len(records), -1)
     index = pd.MultiIndex.from_tuples(
         [("labeled-data", DLC_VIDEO, Path(frame_file(rec["frame"])).name) for rec in records])
@@ -150,10 +156,7 @@ def save_sleap(records: list[dict], path: Path) -> None:
     (a smaller model leaves the rest empty, as in DeepLabCut), a track per model, one video
     of the frames (named relative to the labels file's folder, ``annotations/``)."""
     import sleap_io as sio
-    largest = max(plans(records))
-    names = keypoint_names(largest)
-    column = {name: k for k, name in enumerate(names)}
-    where = {n: [column[name] for name in keypoint_names(n)] for n in plans(records)}
+    largest, names, laid = _on_largest(records)
     plan = sio.Skeleton(nodes=names, edges=[(names[a], names[b]) for a, b in skeleton(largest)],
                         name=f"myriapod_{largest}_segments")
     tracks = [sio.Track(m["label"]) for m in records[0]["models"]]
@@ -167,9 +170,7 @@ def save_sleap(records: list[dict], path: Path) -> None:
         instances = []
         for m in rec["models"]:
             if np.any(np.asarray(m["visibility"]) == 2):
-                points = np.full((len(names), 2), np.nan)
-                points[where[_segments(len(m["visibility"]))]] = _seen(m)
-                instances.append(sio.Instance.from_numpy(points, skeleton=plan,
+                instances.append(sio.Instance.from_numpy(laid(m), skeleton=plan,
                                                          track=tracks[m["model"]]))
         frames.append(sio.LabeledFrame(video=video, frame_idx=i, instances=instances))
     labels = sio.Labels(labeled_frames=frames, videos=[video], skeletons=[plan], tracks=tracks)

@@ -47,6 +47,17 @@ def keypoint_names(segments: int) -> list[str]:
     return names
 
 
+def keypoint_count(segments: int) -> int:
+    """How many keypoints a model of ``segments`` segments has (:func:`keypoint_names`)."""
+    return 2 + segments * (1 + len(SIDES) * len(JOINTS))
+
+
+def segments_of(keypoints: int) -> int:
+    """The segments of a model of ``keypoints`` keypoints (the inverse of
+    :func:`keypoint_count`)."""
+    return (keypoints - 2) // (1 + len(SIDES) * len(JOINTS))
+
+
 def skeleton(segments: int) -> list[tuple[int, int]]:
     """The skeleton's edges as pairs of indices into :func:`keypoint_names`: a tree."""
     names = keypoint_names(segments)

@@ -11,8 +11,6 @@ the dataset's card.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from mukade.errors import MukadeError
@@ -108,8 +106,3 @@ def clip_job(job: Job, i: int) -> Job:
         raise MukadeError(f"clip {i} of dataset {job.name} is not a valid job: "
                           f"{'; '.join(str(p) for p in problems.items)}")
     return clip
-
-
-def span_text(values) -> str:
-    lo, hi = values
-    return f"{lo:g} to {hi:g}" if not math.isclose(lo, hi) else f"{lo:g}"

@@ -289,8 +289,9 @@ def _cross_checks(job: Job, problems: Problems) -> None:
         longest = int(job.dataset.segments[1]) if job.dataset is not None else max(
             (m.body.segments for m in job.models), default=0)
         if job.annotations.sleap and longest > SLEAP_SEGMENTS:
+            from mukade.scene.keypoints import keypoint_count  # trimesh: only for the message
             problems.add("annotations.sleap", f"true, but a body of {longest} segments has "
-                         f"{2 + 9 * longest} keypoints, more than a SLEAP file's skeleton "
+                         f"{keypoint_count(longest)} keypoints, more than a SLEAP file's skeleton "
                          f"holds ({SLEAP_SEGMENTS} segments); expected annotations.sleap = "
                          "false for bodies this long")
     if job.annotations.enabled:

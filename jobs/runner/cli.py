@@ -41,22 +41,27 @@ def cmd_validate(args) -> int:
             report(exc)
             status = max(status, exc.status)
             continue
-        what = (f"a sweep of {job.sweep.count} simulations" if job.sweep is not None
-                else f"a dataset of {job.dataset.clips} clips" if job.dataset is not None
-                else f"{len(job.models)} model(s)")
-        args.console.say(f"ok: {text}: job '{job.name}', {what}, {job.info.duration:g} s at "
+        args.console.say(f"ok: {text}: job '{job.name}', {_what(job)}, {job.info.duration:g} s at "
                          f"{job.info.fps} fps ({job.info.frames} frames)")
         _describe(args.console, job)
     return status
+
+
+def _what(job, labels: bool = False) -> str:
+    """What a job runs, in a few words (``labels``: with its models' labels)."""
+    if job.sweep is not None:
+        return f"a sweep of {job.sweep.count} simulations"
+    if job.dataset is not None:
+        return f"a dataset of {job.dataset.clips} clips"
+    named = f": {', '.join(m.label for m in job.models)}" if labels else ""
+    return f"{len(job.models)} model(s){named}"
 
 
 def _describe(console: Console, job, out_dir: Path | None = None,
               options: RunOptions | None = None, pictures: bool = True) -> None:
     """--verbose: the settings a job runs with."""
     detail = console.detail
-    what = (f"a sweep of {job.sweep.count} simulations" if job.sweep is not None
-            else f"a dataset of {job.dataset.clips} clips" if job.dataset is not None
-            else f"{len(job.models)} model(s): {', '.join(m.label for m in job.models)}")
+    what = _what(job, labels=True)
     where = ""
     if out_dir is not None and options is not None:
         where = (f"; output {out_dir}/; executor {options.executor}, workers "

@@ -9,7 +9,7 @@ import json
 import time
 
 from mukade.errors import MukadeError
-from mukade.files import json_safe, sha256_file
+from mukade.files import sha256_file
 from mukade.jobs.format.dataset import clip_job, clip_name
 from mukade.report.dataset import card, summary
 
@@ -20,7 +20,7 @@ def _finished(folder, clip) -> list | None:
         manifest = json.loads((folder / "manifest.json").read_text())
     except (OSError, ValueError):
         return None
-    same = manifest.get("job") == json.loads(json.dumps(json_safe(clip.to_dict())))
+    same = manifest.get("job") == json.loads(json.dumps(clip.to_dict()))   # tuples as lists
     return manifest.get("outputs") if same else None
 
 
