@@ -43,7 +43,7 @@ from mukade.jobs.format.spec import QUALITY
 from mukade.jobs.runner.pictures import job_pipeline
 from mukade.jobs.runner.run import simulate_job
 from mukade.render import backend, composite
-from mukade.render.adaptive import CRITERIA, AdaptiveRender, Criteria
+from mukade.render.adaptive import CRITERIA, Criteria
 from mukade.render.images import write_image
 from mukade.render.video import VideoWriter
 from mukade.scene.style import to_srgb8
@@ -188,10 +188,11 @@ def criteria(job, traj, variant, repeats, reference_spp) -> None:
     print(f"\n3. criteria: preview, frame {f}, {spp} spp in a refined pixel "
           f"(uniform {spp} spp: RMSE {uniform:.5f})")
     for name, crit in steps:
-        adaptive = AdaptiveRender(renderer.mi, renderer.mi_scene, width, height, spp, crit)
-        seconds = timed(lambda a=adaptive: a.render(job.render.seed + f), repeats)
-        image = adaptive.render(job.render.seed + f)
-        print(f"  {name:<18} refined {100 * adaptive.stats.refined_fraction:5.2f}%  "
+        def frame(crit=crit):
+            return renderer.render(job.render.seed + f, spp, "adaptive", crit)
+        seconds = timed(frame, repeats)
+        image = frame()
+        print(f"  {name:<18} refined {100 * renderer.stats.refined_fraction:5.2f}%  "
               f"RMSE {rmse(image, reference):.5f}  {seconds * 1e3:6.1f} ms")
 
 

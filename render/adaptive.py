@@ -54,8 +54,10 @@ class Criteria:
 #: the criteria chosen by measuring (``benchmarks/bench_render.py --criteria``)
 CRITERIA = Criteria()
 
-#: the eight neighbours compared in pass 1, and the four the refined set grows by
+#: the eight neighbours compared in pass 1 (each pair once: the four ahead of a pixel), and
+#: the four the refined set grows by
 NEIGHBOURS = ((-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1))
+AHEAD = ((1, 0), (-1, 1), (0, 1), (1, 1))
 GROW = ((0, -1), (-1, 0), (1, 0), (0, 1))
 #: the refined pixels are traced in lists of a multiple of this many
 PAD_TO = 1024
@@ -154,6 +156,9 @@ class AdaptiveRender:
         self.label_plane = True
         #: the last frame's samples' IDs and view depths (:class:`SampleHits`), if ``label``
         self.hits: SampleHits | None = None
+        #: the flat ground in closed form (:class:`.integrator.GroundPlane`), while its mesh
+        #: is out of the BVH; None: every surface is in the BVH
+        self.ground = None
         if width * height * spp >= 2**32:
             raise ValueError(f"{width}x{height} at {spp} samples is over 2^32 samples a frame")
         self.stats = FrameStats(width * height, 0, 0)
@@ -175,7 +180,7 @@ class AdaptiveRender:
         """Radiance of the samples ``index`` (in pixels ``pixel``), what each one saw, and
         (None unless ``label`` is set) its ID, depth and plane (:meth:`_labels`)."""
         ray, x, y = self._ray(pixel, index, seed)
-        shaded = self.integrator.shade(self.scene, ray)
+        shaded = self.integrator.shade(self.scene, ray, ground=self.ground)
         if self.label is None:
             return (*shaded, None, None, None)
         return (*shaded, *self._labels(ray, shaded[2], shaded[1], x, y))
@@ -207,26 +212,33 @@ class AdaptiveRender:
         return mi.UInt32(qy * self.width + qx)
 
     def _unsettled(self, key, distance, normal):
-        """Pixels (a mask) whose first sample differs from a neighbour's, grown by one."""
+        """Pixels (a mask) whose first sample differs from a neighbour's, grown by one.
+
+        Whether two neighbours differ does not depend on which is asked, so each pixel compares
+        itself with its four neighbours ahead (right, and the three below) and keeps the four
+        answers as bits; a pixel is then unsettled if one of its own bits is set, or the bit of
+        a neighbour behind it that points at it. Half the comparisons of asking all eight, and
+        the same pixels."""
         mi, dr = self.mi, self.dr
         c = self.criteria
         pixel = dr.arange(mi.UInt32, self.width * self.height)
         py = mi.Int32(pixel // self.width)
         px = mi.Int32(pixel) - py * self.width
         flat_normal = dr.ravel(normal)
-        edge = mi.Bool(False)
-        for dx, dy in NEIGHBOURS:
+        bits = mi.UInt32(0)
+        for k, (dx, dy) in enumerate(AHEAD):
+            inside = self._inside(px + dx, py + dy)
             q = self._neighbour(px, py, dx, dy)
-            key_q = dr.gather(mi.UInt32, key, q)
-            edge |= key_q != key
-            same = mi.Bool(False)
-            if c.normal_cos is not None:
-                normal_q = dr.gather(mi.Vector3f, flat_normal, q)
-                same |= dr.dot(normal_q, normal) < c.normal_cos
-            if c.depth_jump is not None:
-                dist_q = dr.gather(mi.Float, distance, q)
-                same |= dr.abs(dist_q - distance) > c.depth_jump * dr.minimum(dist_q, distance)
-            edge |= (key != 0) & same
+            differ = self._differ(key, distance, normal, dr.gather(mi.UInt32, key, q, inside),
+                                  dr.gather(mi.Float, distance, q, inside),
+                                  dr.gather(mi.Vector3f, flat_normal, q, inside))
+            bits |= dr.select(inside & differ, mi.UInt32(1 << k), 0)
+        dr.eval(bits)
+        edge = bits != 0
+        for k, (dx, dy) in enumerate(AHEAD):
+            behind = self._inside(px - dx, py - dy)
+            q_bits = dr.gather(mi.UInt32, bits, self._neighbour(px, py, -dx, -dy), behind)
+            edge |= behind & ((q_bits & (1 << k)) != 0)
         if not c.grow:
             return edge
         dr.eval(edge)
@@ -234,6 +246,9 @@ class AdaptiveRender:
         for dx, dy in GROW:
             grown |= dr.gather(mi.Bool, edge, self._neighbour(px, py, dx, dy))
         return grown
+
+    def _inside(self, x, y):
+        return (x >= 0) & (x < self.width) & (y >= 0) & (y < self.height)
 
     def _hits(self, label, depth, plane, *extra) -> SampleHits:
         """What the frame's samples saw (:class:`SampleHits`)."""
@@ -259,40 +274,18 @@ class AdaptiveRender:
         pixel = dr.arange(mi.UInt32, n_pixels)
         colour, hit, si, normal, lit, label, depth, plane = self._trace(pixel, pixel * spp,
                                                                         seed)
-        # what a sample saw: 0 for the sky, else the shape (from 1) and the sun's visibility
-        shape = (dr.reinterpret_array(mi.UInt32, si.shape) + 1 if self.criteria.shapes
-                 else mi.UInt32(1))
-        sun = dr.select(lit, mi.UInt32(1), 0) if self.criteria.shadows else mi.UInt32(0)
-        key = dr.select(hit, (shape << 1) | sun, 0)
-        distance = dr.select(hit, si.t, 0.0)
-        normal = dr.select(hit, normal, 0.0)
+        seen = self._seen(hit, si, normal, lit)
         image = dr.ravel(colour)
-        dr.eval(image, key, distance, normal, *(() if label is None else (label, depth)),
+        dr.eval(image, *seen, *(() if label is None else (label, depth)),
                 *(() if plane is None else (plane,)))
-        refined = 0
-        self._refined = None
-        if spp > 1:
-            pixels = dr.compress(self._unsettled(key, distance, normal))
-            refined = dr.width(pixels)
-            self._refined = pixels
-        traced = 0
+        self._refined = dr.compress(self._unsettled(*seen)) if spp > 1 else None
+        refined = 0 if self._refined is None else dr.width(self._refined)
+        traced, hits = 0, None
         if refined:
-            # pad the list (repeating its last pixel) to a multiple of PAD_TO: a handful of
-            # array sizes for drjit's allocation cache rather than one per frame, so memory
-            # stays flat; a repeated pixel is written twice with the same value
-            traced = -(-refined // PAD_TO) * PAD_TO
-            last = dr.opaque(mi.UInt32, refined - 1)    # a parameter, not a constant
-            pixels = dr.gather(mi.UInt32, pixels, dr.minimum(dr.arange(mi.UInt32, traced), last))
-            more = spp - 1
-            k = dr.arange(mi.UInt32, traced * more)
-            which = k // more
-            pixel_k = dr.gather(mi.UInt32, pixels, which)
-            extra, *_, extra_label, extra_depth, extra_plane = self._trace(
-                pixel_k, pixel_k * spp + (k - which * more) + 1, seed)
-            dr.eval(extra, *(() if label is None else (extra_label, extra_depth)),
-                    *(() if extra_plane is None else (extra_plane,)))
-            total = dr.block_reduce(dr.ReduceOp.Add, extra, more, mode="evaluated")
+            pixels = self._pad(self._refined)
+            traced = dr.width(pixels)
             first = dr.gather(mi.Color3f, image, pixels)
+            total, hits = self._more(pixels, seed)
             dr.scatter(image, (first + total) / float(spp), pixels)
         dr.eval(image)
         self.stats = FrameStats(n_pixels, refined, n_pixels + traced * (spp - 1))
@@ -300,6 +293,53 @@ class AdaptiveRender:
             # the first samples' depths only where they are compared, in the refined pixels
             self.hits = self._hits(label, dr.gather(mi.Float, depth, pixels) if traced
                                    else mi.Float(), plane, *(
-                                       (pixels, extra_label, extra_depth, extra_plane)
-                                       if traced else ()))
+                                       (pixels, *hits) if traced else ()))
         return np.array(image.numpy(), copy=True).reshape(self.height, self.width, 3)
+
+    def _seen(self, hit, si, normal, lit):
+        """What samples saw, for the refinement: (key: 0 for the sky, else the shape, from 1,
+        and the sun's visibility; distance; normal, 0 for the sky)."""
+        mi, dr = self.mi, self.dr
+        shape = (dr.reinterpret_array(mi.UInt32, si.shape) + 1 if self.criteria.shapes
+                 else mi.UInt32(1))
+        sun = dr.select(lit, mi.UInt32(1), 0) if self.criteria.shadows else mi.UInt32(0)
+        return (dr.select(hit, (shape << 1) | sun, 0), dr.select(hit, si.t, 0.0),
+                dr.select(hit, normal, 0.0))
+
+    def _differ(self, key, distance, normal, key_q, distance_q, normal_q):
+        """Whether two samples saw different things (:class:`Criteria`): another shape or
+        side of a shadow, or the same shape with normals or distances far apart."""
+        dr, c = self.dr, self.criteria
+        same = self.mi.Bool(False)
+        if c.normal_cos is not None:
+            same |= dr.dot(normal_q, normal) < c.normal_cos
+        if c.depth_jump is not None:
+            same |= dr.abs(distance_q - distance) > c.depth_jump * dr.minimum(distance_q,
+                                                                              distance)
+        return (key_q != key) | ((key != 0) & same)
+
+    def _pad(self, items):
+        """``items`` padded (repeating its last) to a multiple of PAD_TO: a handful of array
+        sizes for drjit's allocation cache rather than one per frame, so memory stays flat; a
+        repeated pixel is written twice with the same value."""
+        mi, dr = self.mi, self.dr
+        count = dr.width(items)
+        last = dr.opaque(mi.UInt32, count - 1)          # a parameter, not a constant
+        return dr.gather(mi.UInt32, items, dr.minimum(
+            dr.arange(mi.UInt32, -(-count // PAD_TO) * PAD_TO), last))
+
+    def _more(self, pixels, seed):
+        """Samples ``1 .. spp - 1`` of each of ``pixels``: (their radiance summed a pixel,
+        what they saw for the labels: IDs, depths, planes)."""
+        mi, dr = self.mi, self.dr
+        more = self.spp - 1
+        k = dr.arange(mi.UInt32, dr.width(pixels) * more)
+        which = k // more
+        pixel_k = dr.gather(mi.UInt32, pixels, which)
+        colour, *_, label, depth, plane = self._trace(pixel_k,
+                                                      pixel_k * self.spp + (k - which * more)
+                                                      + 1, seed)
+        dr.eval(colour, *(() if label is None else (label, depth)),
+                *(() if plane is None else (plane,)))
+        return dr.block_reduce(dr.ReduceOp.Add, colour, more, mode="evaluated"), (
+            label, depth, plane)

@@ -115,7 +115,7 @@ class Annotator:
     def _first(self, ray):
         """The part ID of the first surface each ray meets (0: none) and how far it is."""
         mi, dr = self.mi, self.dr
-        si = self.renderer.mi_scene.ray_intersect(ray, mi.RayFlags.Minimal, False)
+        si = self.renderer.intersect(ray, mi.RayFlags.Minimal)
         valid = si.is_valid()
         return self.part_of(si, valid), dr.select(valid, si.t, math.inf)
 
@@ -265,6 +265,13 @@ def truth_contents(truth: FrameTruth, depth: bool) -> dict[str, tuple[object, di
     if depth:
         out["depth"] = (truth.depth[..., None], {"channels": ("Z",), "whole": True})
     return out
+
+
+def truth_writes(truth: FrameTruth, f: int, depth: bool) -> list[tuple[str, object, dict]]:
+    """[(file, content, write_image's options)] of frame ``f``'s ground truth."""
+    names = truth_files(f, depth)
+    return [(names[what], content, options)
+            for what, (content, options) in truth_contents(truth, depth).items()]
 
 
 def truth_legend(traj) -> dict:

@@ -30,12 +30,14 @@ class FigureIntegrator(mi.SamplingIntegrator):
         self.ground = float(props.get("ambient_ground"))
         self.background = mi.Color3f(*[float(c) for c in props.get("background")])
 
-    def shade(self, scene, ray, active=True):
+    def shade(self, scene, ray, active=True, ground=None):
         """The shading of each camera ray: (radiance, hit, interaction, normal facing the
         camera, sun visible). :meth:`sample` returns its radiance; the adaptive renderer also
         reads the rest (the shape, distance and normal hit, and the shadow) to find the pixels
-        that need more samples."""
-        si = scene.ray_intersect(ray, active)
+        that need more samples. ``ground``: a :class:`GroundPlane` that stands for the ground
+        mesh (taken out of the scene's BVH), or None."""
+        si = (scene.ray_intersect(ray, active) if ground is None
+              else ground.intersect(scene, ray, active=active))
         hit = active & si.is_valid()
         albedo = si.bsdf(ray).eval_diffuse_reflectance(si, hit)
         n = si.sh_frame.n
@@ -58,6 +60,42 @@ class FigureIntegrator(mi.SamplingIntegrator):
 
     def to_string(self):
         return "FigureIntegrator[]"
+
+
+class GroundPlane:
+    """The level rectangle ``x0 <= x <= x1, y0 <= y <= y1`` at height ``z`` of the ground
+    mesh ``shape``, met in closed form rather than through the BVH.
+
+    The flat ground is two huge triangles that every camera and shadow ray passes over, so
+    with it in the BVH every ray also walks their nodes. While it is met here, the renderer
+    keeps the mesh far below (:data:`.renderer.OUT_OF_SIGHT`), and each ray that meets the
+    rectangle is cut short where it does, so the BVH is searched only in front of the ground:
+    a frame's camera and shadow rays cost about a fifth less. The interaction is the ground's
+    own (its shape, so its material, its ID in the refinement's key and its part for the
+    annotations), with the plane's normal; it differs from the mesh's hit only in the last
+    bits."""
+
+    def __init__(self, shape, z: float, x0: float, x1: float, y0: float, y1: float):
+        self.shape = mi.ShapePtr(shape)
+        self.z, self.x0, self.x1, self.y0, self.y1 = z, x0, x1, y0, y1
+
+    def intersect(self, scene, ray, flags=mi.RayFlags.All, active=True):
+        """The nearest surface of each of ``ray``: in front of the ground, from the BVH;
+        else the ground, where the ray meets its rectangle."""
+        t = (self.z - ray.o.z) / ray.d.z
+        p = ray(t)
+        ground = (active & (t > 0) & (t < ray.maxt) & (p.x >= self.x0) & (p.x <= self.x1)
+                  & (p.y >= self.y0) & (p.y <= self.y1))
+        cut = mi.Ray3f(ray)
+        cut.maxt = dr.select(ground, t, ray.maxt)
+        si = scene.ray_intersect(cut, flags, False, active)
+        up = mi.Normal3f(0.0, 0.0, 1.0)
+        g = dr.zeros(mi.SurfaceInteraction3f, dr.width(t))
+        g.t, g.p, g.n, g.sh_frame = t, p, up, mi.Frame3f(up)
+        g.shape, g.prim_index = self.shape, mi.UInt32(0)
+        g.time, g.wavelengths = si.time, si.wavelengths
+        g.wi = g.sh_frame.to_local(-ray.d)
+        return dr.select(ground & ~si.is_valid(), g, si)
 
 
 mi.register_integrator(NAME, lambda props: FigureIntegrator(props))

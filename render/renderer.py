@@ -24,7 +24,7 @@ import numpy as np
 
 from mukade.errors import MukadeError
 
-from .adaptive import AdaptiveRender, FrameStats
+from .adaptive import CRITERIA, AdaptiveRender, Criteria, FrameStats
 from .backend import load_mitsuba
 
 if TYPE_CHECKING:
@@ -35,12 +35,29 @@ if TYPE_CHECKING:
 #: time per frame, allows more samples (less noise) than the gaussian at 4 spp
 RFILTER = "box"
 SAMPLING = ("adaptive", "uniform")
+#: how far below the flat ground its mesh is kept while the ground is met in closed form, m
+OUT_OF_SIGHT = 1e4
 
 
 def square_spp(spp: int) -> int:
     """The stratified sampler takes square sample counts."""
     side = max(1, int(round(math.sqrt(spp))))
     return side * side
+
+
+def level_rectangle(vertices, faces, tolerance: float = 1e-6):
+    """(z, x0, x1, y0, y1) if a mesh is a level rectangle, exactly covered by its faces (the
+    flat ground); else None."""
+    v = np.asarray(vertices, np.float32).astype(np.float64)     # as the mesh holds them
+    if len(v) < 3 or np.ptp(v[:, 2]) != 0.0:
+        return None
+    lo, hi = v[:, :2].min(axis=0), v[:, :2].max(axis=0)
+    a, b, c = (v[np.asarray(faces)[:, k], :2] for k in range(3))
+    area = 0.5 * np.abs((b - a)[:, 0] * (c - a)[:, 1] - (b - a)[:, 1] * (c - a)[:, 0]).sum()
+    box = float(np.prod(hi - lo))
+    if box <= 0.0 or abs(area - box) > tolerance * box:
+        return None
+    return float(v[0, 2]), float(lo[0]), float(hi[0]), float(lo[1]), float(hi[1])
 
 
 def mesh_id(name: str) -> str:
@@ -69,22 +86,7 @@ class FrameRenderer:
         camera = first.camera
         self.width, self.height = camera.width, camera.height
         self.spp = square_spp(spp)
-        light = scene.light
-        desc: dict = {"type": "scene"}
-        if self.jit:
-            from . import integrator
-            if integrator.VARIANT != variant:
-                raise MukadeError(f"the figure integrator was loaded for {integrator.VARIANT}; "
-                                  f"expected one JIT variant per process, not also {variant}")
-            desc["integrator"] = integrator.properties(light)
-        else:
-            sun = np.asarray(light.sun_direction, dtype=np.float64)
-            desc["integrator"] = {"type": "direct", "emitter_samples": 1, "bsdf_samples": 1}
-            desc["sun"] = {"type": "directional", "direction": (-sun).tolist(),
-                           "irradiance": {"type": "rgb",
-                                          "value": [math.pi * light.sun_strength] * 3}}
-            desc["sky"] = {"type": "constant",
-                           "radiance": {"type": "rgb", "value": [light.ambient_sky] * 3}}
+        desc: dict = {"type": "scene", **self._lighting(scene.light)}
         desc["sensor"] = {
             "type": "perspective", "fov": camera.fov_x_deg, "fov_axis": "x",
             "to_world": self._transform(camera, scalar=True),
@@ -99,8 +101,12 @@ class FrameRenderer:
             desc[ident] = self._mesh(ident, mesh.faces, vertices, mesh.colour)
         self.mi_scene = mi.load_dict(desc)
         self.params = mi.traverse(self.mi_scene)
+        #: the flat ground in closed form (:class:`.integrator.GroundPlane`) for adaptive
+        #: renders, with the ground mesh out of sight meanwhile; None: a mesh ground
+        self.plane = self._flat_ground(scene, first)
+        self._ground_out = False
         self.sampling = sampling if self.jit else "uniform"
-        self._adaptive: dict[int, AdaptiveRender] = {}
+        self._adaptive: dict[tuple[int, Criteria], AdaptiveRender] = {}
         #: the adaptive renderer of the last adaptive frame (its refined pixels)
         self.last_adaptive: AdaptiveRender | None = None
         #: what the last frame cost (samples traced, pixels refined)
@@ -111,6 +117,38 @@ class FrameRenderer:
         #: whether the samples also keep the depth at their pixels' centres
         self.label_plane = True
         self.hits = None
+
+    def _lighting(self, light) -> dict:
+        """The scene dictionary's integrator (and emitters, for ``scalar_rgb``)."""
+        if self.jit:
+            from . import integrator
+            if integrator.VARIANT != self.variant:
+                raise MukadeError(f"the figure integrator was loaded for {integrator.VARIANT}; "
+                                  "expected one JIT variant per process, not also "
+                                  f"{self.variant}")
+            return {"integrator": integrator.properties(light)}
+        sun = np.asarray(light.sun_direction, dtype=np.float64)
+        return {"integrator": {"type": "direct", "emitter_samples": 1, "bsdf_samples": 1},
+                "sun": {"type": "directional", "direction": (-sun).tolist(),
+                        "irradiance": {"type": "rgb",
+                                       "value": [math.pi * light.sun_strength] * 3}},
+                "sky": {"type": "constant",
+                        "radiance": {"type": "rgb", "value": [light.ambient_sky] * 3}}}
+
+    def _flat_ground(self, scene: Scene, first: Frame):
+        """The ground as a :class:`.integrator.GroundPlane` if it is a level rectangle (and
+        the variant a JIT one), else None."""
+        if not self.jit:
+            return None
+        from .integrator import GroundPlane
+        mesh, vertices = next(((m, v) for m, v in scene.vertices(first) if m.name == "ground"),
+                              (None, None))
+        rectangle = None if mesh is None else level_rectangle(vertices, mesh.faces)
+        if rectangle is None:
+            return None
+        self._ground_vertices = np.ascontiguousarray(vertices, np.float32)
+        shape = next(s for s in self.mi_scene.shapes() if s.id() == self.ids["ground"])
+        return GroundPlane(shape, *rectangle)
 
     def _transform(self, camera: Camera, scalar: bool):
         T = self.mi.ScalarTransform4f if scalar else self.mi.Transform4f
@@ -140,21 +178,53 @@ class FrameRenderer:
             self.params[f"{self.ids[name]}.vertex_positions"] = self._float(
                 np.ascontiguousarray(v, np.float32).ravel())
         self.params["sensor.to_world"] = self._transform(frame.camera, scalar=not self.jit)
+        self._ground(self.sampling == "adaptive")
         self.params.update()
 
-    def render(self, seed: int, spp: int | None = None, sampling: str | None = None
-               ) -> np.ndarray:
+    def _ground(self, analytic: bool) -> bool:
+        """Put the flat ground's mesh in the BVH (``analytic`` False: a uniform render, the
+        scene as it was) or take it out (True: the adaptive renderer meets the ground in closed
+        form, :attr:`plane`); whether that changed anything (then ``params.update()``)."""
+        analytic = analytic and self.plane is not None
+        if analytic == self._ground_out:
+            return False
+        v = self._ground_vertices
+        if analytic:
+            # out of sight rather than collapsed: with the scene's bounds as large as with the
+            # ground, Embree's builder splits as little as before (collapsed to a point, the
+            # BVH build takes 2.5 times as long); the rays are cut short at the plane
+            v = v - np.array([0.0, 0.0, OUT_OF_SIGHT], np.float32)
+        self.params[f"{self.ids['ground']}.vertex_positions"] = self._float(
+            np.ascontiguousarray(v).ravel())
+        self._ground_out = analytic
+        return True
+
+    def intersect(self, ray, flags=None):
+        """The nearest surface each of ``ray`` meets in the scene as posed now (the ground's
+        closed form folded in while the ground is out of the BVH)."""
+        flags = self.mi.RayFlags.All if flags is None else flags
+        if self._ground_out:
+            return self.plane.intersect(self.mi_scene, ray, flags)
+        return self.mi_scene.ray_intersect(ray, flags, False)
+
+    def render(self, seed: int, spp: int | None = None, sampling: str | None = None,
+               criteria: Criteria = CRITERIA) -> np.ndarray:
         """(H, W, 3) float32 linear RGB, with ``spp`` samples (default: the renderer's) and
-        ``sampling`` (default: the renderer's; ``scalar_rgb``: always uniform)."""
+        ``sampling`` (default: the renderer's; ``scalar_rgb``: always uniform); an adaptive
+        render refines where ``criteria`` say (:class:`.adaptive.Criteria`)."""
         spp = square_spp(spp or self.spp)
         sampling = self.sampling if sampling is None or not self.jit else sampling
         n_pixels = self.width * self.height
-        if sampling == "adaptive" and n_pixels * spp < 2**32:
-            if spp not in self._adaptive:
-                self._adaptive[spp] = AdaptiveRender(self.mi, self.mi_scene, self.width,
-                                                     self.height, spp)
-            adaptive = self.last_adaptive = self._adaptive[spp]
+        refine = sampling == "adaptive" and n_pixels * spp < 2**32
+        if self._ground(refine):
+            self.params.update()
+        if refine:
+            if (spp, criteria) not in self._adaptive:
+                self._adaptive[spp, criteria] = AdaptiveRender(
+                    self.mi, self.mi_scene, self.width, self.height, spp, criteria)
+            adaptive = self.last_adaptive = self._adaptive[spp, criteria]
             adaptive.label, adaptive.label_plane = self.label, self.label_plane
+            adaptive.ground = self.plane if self._ground_out else None
             image = adaptive.render(seed)
             self.stats = adaptive.stats
             self.hits = adaptive.hits if self.label is not None else None
