@@ -39,14 +39,16 @@ class FramePipeline:
 
     def display(self, f: int, linear: np.ndarray) -> np.ndarray:
         """The display image of sample ``f``: sRGB uint8 with the overlay (if labels are on)."""
-        return self._display(self.scene.frame(f), linear)
+        return self.display_of(self.scene.frame(f), linear)
 
-    def _display(self, frame, linear: np.ndarray) -> np.ndarray:
+    def display_of(self, frame, linear: np.ndarray) -> np.ndarray:
+        """The display image of a posed ``frame`` rendered as ``linear`` (its camera, time and
+        distances only: another thread may draw it while the next frame is posed)."""
         items = (self.scene.overlay_items(frame, composite.text_box) if self.labels else None)
         return composite.display_image(linear, items)
 
-    def timed(self, f: int) -> tuple[np.ndarray, np.ndarray, dict]:
-        """(linear, display, stage timings in seconds) of sample ``f``."""
+    def rendered(self, f: int) -> tuple[object, np.ndarray, dict]:
+        """(the posed frame, linear, stage timings in seconds) of sample ``f``."""
         t0 = time.perf_counter()
         frame = self.scene.frame(f)
         t1 = time.perf_counter()
@@ -54,12 +56,17 @@ class FramePipeline:
         t2 = time.perf_counter()
         linear = self.renderer.render(self.seed + f)
         t3 = time.perf_counter()
-        display = self._display(frame, linear)
-        t4 = time.perf_counter()
         stats = self.renderer.stats
-        return linear, display, {"pose_s": t1 - t0, "update_s": t2 - t1, "render_s": t3 - t2,
-                                 "composite_s": t4 - t3, "samples": stats.samples,
-                                 "refined_pixels": stats.refined}
+        return frame, linear, {"pose_s": t1 - t0, "update_s": t2 - t1, "render_s": t3 - t2,
+                               "samples": stats.samples, "refined_pixels": stats.refined}
+
+    def timed(self, f: int) -> tuple[np.ndarray, np.ndarray, dict]:
+        """(linear, display, stage timings in seconds) of sample ``f``."""
+        frame, linear, stages = self.rendered(f)
+        t0 = time.perf_counter()
+        display = self.display_of(frame, linear)
+        stages["composite_s"] = time.perf_counter() - t0
+        return linear, display, stages
 
 
 def exr_metadata(scene: Scene, f: int) -> dict:

@@ -33,11 +33,12 @@ from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from mukade.errors import MukadeError, bad_input
 
 from . import faults
+from .overlap import OVERLAP, overlap_depth
 
 EXECUTORS = ("local", "ray")
 
@@ -52,6 +53,9 @@ class RunOptions:
     workers: int | None = None
     address: str | None = None
     force: bool = False
+    #: items a worker finishes behind the one it works on (:class:`.overlap.Behind`): the
+    #: environment's MUKADE_OVERLAP, read (and checked) when the options are made
+    overlap: int = field(default_factory=lambda: overlap_depth(OVERLAP))
 
 
 def usable_cores() -> int:

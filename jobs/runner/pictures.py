@@ -29,11 +29,12 @@ from mukade.jobs.engine.outputs import (
     tmp_folder_of,
     worker_recorder,
 )
+from mukade.jobs.engine.overlap import Behind
 from mukade.jobs.engine.progress import Progress
 from mukade.jobs.engine.provenance import package_versions, source_key
 from mukade.jobs.format.job import Job, still_frame
 from mukade.render import backend, composite
-from mukade.render.annotate import Annotator, truth_contents, truth_files
+from mukade.render.annotate import Annotator, truth_files, truth_writes
 from mukade.render.images import read_image, remove_partial, write_image
 from mukade.render.pipeline import FramePipeline, exr_metadata
 from mukade.render.renderer import square_spp
@@ -174,6 +175,7 @@ class RenderPlan:
     folders: dict | None = None        # the run's folders (relative) -> their inodes
     truth: bool = False                # annotations: ground truth for trackers
     depth: bool = False                # with depth images
+    overlap: int = 0                   # frames composited and written behind the one traced
 
 
 class FrameWorker:
@@ -195,29 +197,35 @@ class FrameWorker:
     def run(self, frames) -> list[tuple[int, np.ndarray, dict, dict]]:
         """[(sample, display image, stage timings, {file: (size, SHA-256)})] of each of
         ``frames``, written and verified. The files go into folders the run made (a folder
-        that vanished is an error, never made again) through the run's own temporaries."""
-        out = []
-        plan = self.plan
-        for f in frames:
-            linear, display, stages = self.pipeline.timed(f)
-            t0 = time.perf_counter()
-            written = {}
-            if plan.raw:
-                name = f"raw/{frame_name(f, 'exr')}"
-                written[name] = self._write(name, linear,
-                                            attributes=exr_metadata(self.pipeline.scene, f))
-            if plan.primary is not None:
-                written[plan.primary[f]] = self._write(plan.primary[f], display)
-            stages["write_s"] = time.perf_counter() - t0
-            if self.annotator is not None and f < plan.job.info.frames:
-                t0 = time.perf_counter()
-                names = truth_files(f, plan.depth)
-                for what, (content, options) in truth_contents(self.annotator.frame(f),
-                                                               plan.depth).items():
-                    written[names[what]] = self._write(names[what], content, **options)
-                stages["annotate_s"] = time.perf_counter() - t0
-            out.append((f, display, stages, written))
-        return out
+        that vanished is an error, never made again) through the run's own temporaries. A
+        frame is traced while the one before is composited and written (``plan.overlap``)."""
+        out, annotated = [], self.plan.job.info.frames if self.annotator else 0
+        with Behind(self.plan.overlap) as behind:
+            for f in frames:
+                frame, linear, stages = self.pipeline.rendered(f)
+                truth = self._truth(f, stages) if f < annotated else None
+                out += behind.submit(self._finish, f, frame, linear, stages, truth)
+            return out + behind.drain()
+
+    def _truth(self, f: int, stages: dict):
+        t0 = time.perf_counter()
+        truth = self.annotator.frame(f)            # its rays: on the thread that renders
+        stages["annotate_s"] = time.perf_counter() - t0
+        return truth
+
+    def _finish(self, f: int, frame, linear, stages: dict, truth):
+        """Frame ``f`` composited, and its files written and verified."""
+        plan, t0 = self.plan, time.perf_counter()
+        display = self.pipeline.display_of(frame, linear)
+        t1 = time.perf_counter()
+        files = ([(f"raw/{frame_name(f, 'exr')}", linear,
+                   {"attributes": exr_metadata(self.pipeline.scene, f)})] if plan.raw else [])
+        files += [(plan.primary[f], display, {})] if plan.primary is not None else []
+        files += truth_writes(truth, f, plan.depth) if truth is not None else []
+        written = {name: self._write(name, content, **options)
+                   for name, content, options in files}
+        stages.update(composite_s=t1 - t0, write_s=time.perf_counter() - t1)
+        return f, display, stages, written
 
     def _write(self, name: str, content, **options) -> tuple[int, str]:
         """The run's file ``name`` written (an image's pixels, or bytes) and verified, through
@@ -358,7 +366,8 @@ class _Pictures:
                           self.sampling, out_root=str(out.root),
                           primary={f: self.primary(f) for f in self.todo},
                           raw=job.render.keep_exr, folders=out.folders.inodes(),
-                          truth=job.annotations.enabled, depth=job.annotations.depth)
+                          truth=job.annotations.enabled, depth=job.annotations.depth,
+                          overlap=self.options.overlap)
         if self.done:
             print(f"resuming: {len(self.done)} of {len(self.order)} frames are already "
                   "rendered", file=self.log)

@@ -48,8 +48,9 @@ for _i, _layer in enumerate(LAYERS):
 #: science the analysis', the text and figures the report's (1500 for six commands; 1700
 #: since `mukade robustness`, whose settings are the format's and whose sums the analysis';
 #: 1850 since `--annotate` and `[dataset]`, whose ground truth is the renderer's, whose clips
-#: the format draws and whose formats and card the report's)
-RUNNER_LINES = 1850
+#: the format draws and whose formats and card the report's; 1860 since a frame worker
+#: composites and writes a frame while it traces the next, on the engine's `Behind`)
+RUNNER_LINES = 1860
 #: the most lines a function has, outside the numerical kernels of sim/
 FUNCTION_LINES = 60
 
