@@ -92,6 +92,9 @@ def encode(fig) -> dict[str, bytes]:
             meta = {"Software": None} if fmt == "png" else {"Date": None, "Creator": None}
             fig.savefig(buf, format=fmt, dpi=DPI, metadata=meta)
             out[fmt] = buf.getvalue()
+            # the layout as the first file drew it, kept for the next: constrained layout
+            # measures every tick label again on each draw, half a plot's time
+            fig.set_layout_engine("none")
     return out
 
 
