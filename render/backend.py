@@ -19,6 +19,7 @@ import os
 import shutil
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 from mukade.errors import MukadeError
@@ -45,6 +46,10 @@ print("mukade-probe-ok")
 """
 
 _probed: dict[str, tuple[bool, str]] = {}
+#: one probe at a time: a probe asked for while another runs waits for it, then reads its answer
+_probing = threading.Lock()
+#: the variants being found on a thread of their own (:func:`choose_soon`)
+_soon: set[str] = set()
 
 
 def llvm_library() -> str | None:
@@ -125,6 +130,11 @@ def _cache_key(variant: str) -> str:
 
 def probe(variant: str, timeout: float = 120.0) -> tuple[bool, str]:
     """Does ``variant`` render here? (ok, why not). Runs in a subprocess; cached."""
+    with _probing:
+        return _probe(variant, timeout)
+
+
+def _probe(variant: str, timeout: float) -> tuple[bool, str]:
     configure_environment()
     if variant in _probed:
         return _probed[variant]
@@ -177,6 +187,23 @@ def choose_variant(requested: str = AUTO, warn=None) -> str:
             return variant
         reasons.append(f"{variant}: {why}")
     raise MukadeError("no Mitsuba variant works here: " + "; ".join(reasons))
+
+
+def choose_soon(requested: str = AUTO) -> None:
+    """Start finding the variant that ``requested`` comes to (:func:`choose_variant`: its
+    probes, each in a subprocess, about a second on a machine that has not probed before) on
+    a thread of its own, while the run simulates and starts its plots; choose_variant then
+    takes the answer, or waits for it."""
+    if requested in _soon:
+        return
+    _soon.add(requested)
+
+    def find() -> None:
+        try:
+            choose_variant(requested)
+        except MukadeError:
+            pass                             # choose_variant, asked again, says why
+    threading.Thread(target=find, name="mukade-probe", daemon=True).start()
 
 
 def load_mitsuba(variant: str):

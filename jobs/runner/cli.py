@@ -26,6 +26,7 @@ from mukade.jobs.format.loader import (
     resolve_job_path,
 )
 from mukade.jobs.format.spec import LIMITS, QUALITY, VARIANT_CHOICES
+from mukade.render import backend
 from mukade.report.tables import spp_text, summary_table
 
 from .run import OUTPUT_ROOT, default_output, execute, sweep_summary
@@ -96,6 +97,8 @@ def _execute(args, pictures: bool) -> int:
     console = args.console
     job = load_job(resolve_job_path(args.file), overrides, parse_limits(args.limit or []),
                    stills=pictures, warn=console.warn)
+    if pictures:
+        backend.choose_soon(job.render.variant)     # the renderer's probe, while it simulates
     out_dir = Path(args.out) if args.out else default_output(job)
     confine = None if args.out else OUTPUT_ROOT
     started = time.perf_counter()
