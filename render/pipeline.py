@@ -60,14 +60,6 @@ class FramePipeline:
         return frame, linear, {"pose_s": t1 - t0, "update_s": t2 - t1, "render_s": t3 - t2,
                                "samples": stats.samples, "refined_pixels": stats.refined}
 
-    def timed(self, f: int) -> tuple[np.ndarray, np.ndarray, dict]:
-        """(linear, display, stage timings in seconds) of sample ``f``."""
-        frame, linear, stages = self.rendered(f)
-        t0 = time.perf_counter()
-        display = self.display_of(frame, linear)
-        stages["composite_s"] = time.perf_counter() - t0
-        return linear, display, stages
-
 
 def exr_metadata(scene: Scene, f: int) -> dict:
     """What a linear frame's EXR carries besides its pixels: the camera (``worldtocamera``,

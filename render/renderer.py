@@ -95,15 +95,18 @@ class FrameRenderer:
                      "component_format": "float32"},
             "sampler": {"type": "stratified", "sample_count": self.spp}}
         self.ids = {}
+        ground = None
         for mesh, vertices in scene.vertices(first):
             ident = mesh_id(mesh.name)
             self.ids[mesh.name] = ident
             desc[ident] = self._mesh(ident, mesh.faces, vertices, mesh.colour)
+            if mesh.name == "ground":
+                ground = (mesh.faces, vertices)
         self.mi_scene = mi.load_dict(desc)
         self.params = mi.traverse(self.mi_scene)
         #: the flat ground in closed form (:class:`.integrator.GroundPlane`) for adaptive
         #: renders, with the ground mesh out of sight meanwhile; None: a mesh ground
-        self.plane = self._flat_ground(scene, first)
+        self.plane = self._flat_ground(ground)
         self._ground_out = False
         self.sampling = sampling if self.jit else "uniform"
         self._adaptive: dict[tuple[int, Criteria], AdaptiveRender] = {}
@@ -135,17 +138,14 @@ class FrameRenderer:
                 "sky": {"type": "constant",
                         "radiance": {"type": "rgb", "value": [light.ambient_sky] * 3}}}
 
-    def _flat_ground(self, scene: Scene, first: Frame):
-        """The ground as a :class:`.integrator.GroundPlane` if it is a level rectangle (and
-        the variant a JIT one), else None."""
-        if not self.jit:
-            return None
-        from .integrator import GroundPlane
-        mesh, vertices = next(((m, v) for m, v in scene.vertices(first) if m.name == "ground"),
-                              (None, None))
-        rectangle = None if mesh is None else level_rectangle(vertices, mesh.faces)
+    def _flat_ground(self, ground):
+        """The ground (its faces and vertices, or None) as a :class:`.integrator.GroundPlane`
+        if it is a level rectangle (and the variant a JIT one), else None."""
+        rectangle = level_rectangle(ground[1], ground[0]) if self.jit and ground else None
         if rectangle is None:
             return None
+        from .integrator import GroundPlane
+        faces, vertices = ground
         self._ground_vertices = np.ascontiguousarray(vertices, np.float32)
         shape = next(s for s in self.mi_scene.shapes() if s.id() == self.ids["ground"])
         return GroundPlane(shape, *rectangle)
