@@ -30,10 +30,10 @@ from checks import report
 MUKADE = Path(sys.executable).with_name("mukade")
 
 
-def run(args: list[str]) -> tuple[float, dict]:
-    """Run mukade, return (wall seconds, manifest)."""
+def run(args: list[str], env: dict | None = None) -> tuple[float, dict]:
+    """Run mukade (in ``env``, default this process's), return (wall seconds, manifest)."""
     start = time.perf_counter()
-    res = subprocess.run([str(MUKADE), *args], capture_output=True, text=True)
+    res = subprocess.run([str(MUKADE), *args], capture_output=True, text=True, env=env)
     wall = time.perf_counter() - start
     if res.returncode != 0:
         sys.exit(f"mukade {' '.join(args)} failed:\n{res.stderr[-2000:]}")

@@ -32,13 +32,12 @@ import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
+from bench_scale import run
 from checks import report
 
 ROOT = Path(__file__).resolve().parents[1]
-MUKADE = Path(sys.executable).with_name("mukade")
 
 #: one figure's measurement, run in a fresh process by the code under test
 FRAME = r"""
@@ -114,13 +113,7 @@ def python(code: str, env: dict, *args: str) -> dict:
 
 
 def mukade_run(env: dict, job: str, out: Path) -> tuple[float, dict]:
-    t0 = time.perf_counter()
-    res = subprocess.run([str(MUKADE), "run", job, "--out", str(out), "--force", "-q"],
-                         env=env, capture_output=True, text=True, cwd=ROOT)
-    wall = time.perf_counter() - t0
-    if res.returncode != 0:
-        sys.exit(f"mukade run {job} failed:\n{res.stderr[-3000:]}")
-    return wall, json.loads((out / "manifest.json").read_text())
+    return run(["run", job, "--out", str(out), "--force", "-q"], env)
 
 
 def first_frames(env: dict, home: Path) -> dict:
@@ -152,7 +145,7 @@ def measure(env: dict, tmp: Path, name: str, args) -> dict:
     tmp.mkdir(parents=True)
     got = {"frame": python(FRAME, env, str(args.repeats))}
     if not args.skip_run:
-        wall, manifest = mukade_run(env, "jobs/paper/verification1.toml", tmp / f"run-{name}")
+        wall, manifest = mukade_run(env, "paper/verification1", tmp / f"run-{name}")
         frames = manifest["render"]["frames_rendered"]
         got["run"] = {"wall_s": wall, **{k: v / frames for k, v in
                                           manifest["render"]["timings"].items()
