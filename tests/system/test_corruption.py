@@ -8,6 +8,7 @@ import os
 import shutil
 import signal
 import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -313,3 +314,28 @@ def test_a_stop_while_the_workers_start_prints_one_line(tiny_job, tmp_path, llvm
         lines = [line for line in err.splitlines() if not line.startswith("rendering")]
         assert run.returncode == 130, err
         assert "Traceback" not in err and len(lines) <= 1, err
+
+
+#: a Python that starts ``mukade`` as its console script does, but whose import of the
+#: command line is stopped by the signal named in argv[1], as a slow machine's Ctrl-C or a
+#: batch system's SIGTERM meets it in the first second
+STOPPED_IN_IMPORT = """
+import os, signal, sys
+class Stop:
+    def find_spec(self, name, path=None, target=None):
+        if name == "mukade.jobs.runner.cli":
+            os.kill(os.getpid(), getattr(signal, sys.argv[1]))
+        return None
+sys.meta_path.insert(0, Stop())
+from mukade.__main__ import main
+sys.exit(main())
+"""
+
+
+@pytest.mark.parametrize("sig, status, words", [("SIGINT", 130, "interrupted"),
+                                                ("SIGTERM", 143, "stopped by SIGTERM")])
+def test_a_stop_while_the_command_line_is_imported_prints_one_line(sig, status, words):
+    run = subprocess.run([sys.executable, "-c", STOPPED_IN_IMPORT, sig],
+                         capture_output=True, text=True, timeout=60)
+    assert run.returncode == status, run.stderr
+    assert run.stderr.strip() == f"mukade: {words}", run.stderr
