@@ -110,10 +110,15 @@ def run_inline(worker_type, setup, chunks) -> Iterator[list]:
 _worker = None
 
 
-def die_with_parent() -> None:
-    """Make this worker process end when its parent does, even if the parent is killed
-    (Linux: PR_SET_PDEATHSIG; elsewhere a watchdog thread)."""
-    parent = os.getppid()
+def die_with_parent(parent: int) -> None:
+    """Make this worker process end when its parent, the process ``parent`` that started it,
+    does, even if the parent is killed (Linux: PR_SET_PDEATHSIG; elsewhere a watchdog
+    thread). A parent killed while the worker was still starting (its imports take a second
+    or more) ends it here: its parent is then already another process, which its own
+    ``getppid()`` cannot tell, and an orphan would render its frames into a folder that a
+    new run may hold by then."""
+    if os.getppid() != parent:
+        os._exit(1)
     try:
         import ctypes
         libc = ctypes.CDLL("libc.so.6", use_errno=True)
@@ -164,9 +169,9 @@ def _signals_blocked():
                 os.kill(os.getpid(), sig)
 
 
-def _init_worker(worker_type, setup) -> None:
+def _init_worker(worker_type, setup, parent: int) -> None:
     global _worker
-    die_with_parent()
+    die_with_parent(parent)
     # a Ctrl-C at the terminal goes to the parent only, which then stops the workers (Mitsuba
     # answers SIGINT by cutting a render short, which must never pass for a finished frame)
     os.setpgrp()
@@ -196,7 +201,8 @@ def _new_pool(worker_type, setup, workers: int) -> ProcessPoolExecutor:
         os.environ.setdefault(var, value)
     return ProcessPoolExecutor(max_workers=max(1, workers),
                                mp_context=multiprocessing.get_context("spawn"),
-                               initializer=_init_worker, initargs=(worker_type, setup))
+                               initializer=_init_worker,
+                               initargs=(worker_type, setup, os.getpid()))
 
 
 def _stop(pool: ProcessPoolExecutor) -> None:

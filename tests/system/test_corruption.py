@@ -157,6 +157,28 @@ def test_a_vanished_folder_stops_the_run_clearly(tiny_job, tmp_path, llvm_varian
     assert again.returncode == 0, again.stderr
 
 
+#: a worker process as it starts, told which process started it (argv[1]: ``parent``, the
+#: real one, or ``other``, as if its parent had died while it was still importing)
+WORKER_START = """
+import os, sys
+from mukade.jobs.engine.executors import die_with_parent
+die_with_parent(os.getppid() if sys.argv[1] == "parent" else os.getpid())
+print("started")
+"""
+
+
+@pytest.mark.parametrize("told, status, says", [("parent", 0, "started"), ("other", 1, "")])
+def test_a_worker_whose_run_died_while_it_started_ends_at_once(told, status, says):
+    """A run killed (SIGKILL: no chance to stop its workers) while a worker process is still
+    importing leaves that worker's parent gone before the worker can ask the system to end
+    it with its parent: the worker knows its parent's pid from the run and ends as it
+    starts, rather than render its frames, an orphan, into a folder another run may hold by
+    then (test_a_folder_never_holds_two_runs met that one in four times before)."""
+    run = subprocess.run([sys.executable, "-c", WORKER_START, told], capture_output=True,
+                         text=True, timeout=60)
+    assert (run.returncode, run.stdout.strip(), run.stderr) == (status, says, ""), run.stderr
+
+
 def test_a_folder_never_holds_two_runs(tiny_job, tmp_path, llvm_variant):
     out = tmp_path / "out"
     long = tiny_job("job.duration=2", "stills.times=[1.0, 2.0]")
