@@ -60,6 +60,43 @@ def level_rectangle(vertices, faces, tolerance: float = 1e-6):
     return float(v[0, 2]), float(lo[0]), float(hi[0]), float(lo[1]), float(hi[1])
 
 
+#: a mesh that never moves is enclosed part by part (each connected part its own box: the 10 m
+#: lines, thin strips across the ground) if it has at most this many parts, else whole
+STATIC_PARTS = 32
+#: a box grows by this much plus a millionth of its coordinates, m: well past float32's
+#: rounding in the slab test, so that no ray that Embree would find a hit for is ruled out
+BOX_MARGIN = 1e-3
+
+
+def mesh_parts(faces, n_vertices: int) -> np.ndarray:
+    """The connected part of each of a mesh's vertices (labels from 0): the least vertex
+    index of each face spread to its corners, with pointer jumping, until nothing changes."""
+    faces = np.asarray(faces, np.int64).reshape(-1, 3)
+    label = np.arange(n_vertices)
+    while True:
+        new = label.copy()
+        np.minimum.at(new, faces.ravel(), np.repeat(label[faces].min(axis=1), 3))
+        new = new[new]
+        if np.array_equal(new, label):
+            return np.unique(label, return_inverse=True)[1]
+        label = new
+
+
+def boxes_of(vertices, parts: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(lower, upper) corners, (K, 3) each, of the vertices of each part (labels 0 .. K-1;
+    None: one box), grown by :data:`BOX_MARGIN`."""
+    v = np.asarray(vertices, np.float64)
+    if parts is None:
+        lo, hi = v.min(axis=0, keepdims=True), v.max(axis=0, keepdims=True)
+    else:
+        k = int(parts.max()) + 1
+        lo, hi = np.full((k, 3), np.inf), np.full((k, 3), -np.inf)
+        np.minimum.at(lo, parts, v)
+        np.maximum.at(hi, parts, v)
+    grow = BOX_MARGIN + 1e-6 * np.maximum(np.abs(lo), np.abs(hi))
+    return lo - grow, hi + grow
+
+
 def mesh_id(name: str) -> str:
     return "mesh_" + name.replace(".", "_")
 
@@ -87,6 +124,7 @@ class FrameRenderer:
         self.width, self.height = camera.width, camera.height
         self.spp = square_spp(spp)
         desc: dict = {"type": "scene", **self._lighting(scene.light)}
+        self._sun = scene.light.sun_direction
         desc["sensor"] = {
             "type": "perspective", "fov": camera.fov_x_deg, "fov_axis": "x",
             "to_world": self._transform(camera, scalar=True),
@@ -95,18 +133,27 @@ class FrameRenderer:
                      "component_format": "float32"},
             "sampler": {"type": "stratified", "sample_count": self.spp}}
         self.ids = {}
-        ground = None
+        ground, static_boxes, moving = None, [], []
         for mesh, vertices in scene.vertices(first):
             ident = mesh_id(mesh.name)
             self.ids[mesh.name] = ident
             desc[ident] = self._mesh(ident, mesh.faces, vertices, mesh.colour)
             if mesh.name == "ground":
                 ground = (mesh.faces, vertices)
+            elif mesh.vertices is None:
+                moving.append((mesh.name, vertices))
+            else:
+                parts = mesh_parts(mesh.faces, len(vertices))
+                static_boxes.append(boxes_of(vertices, parts if parts.max() < STATIC_PARTS
+                                             else None))
+        #: the boxes of what never moves, and the meshes that are boxed anew every frame
+        self._static_boxes, self._moving = static_boxes, [name for name, _ in moving]
         self.mi_scene = mi.load_dict(desc)
         self.params = mi.traverse(self.mi_scene)
         #: the flat ground in closed form (:class:`.integrator.GroundPlane`) for adaptive
         #: renders, with the ground mesh out of sight meanwhile; None: a mesh ground
         self.plane = self._flat_ground(ground)
+        self._enclose(dict(moving), camera)
         self._ground_out = False
         self.sampling = sampling if self.jit else "uniform"
         self._adaptive: dict[tuple[int, Criteria], AdaptiveRender] = {}
@@ -148,7 +195,7 @@ class FrameRenderer:
         faces, vertices = ground
         self._ground_vertices = np.ascontiguousarray(vertices, np.float32)
         shape = next(s for s in self.mi_scene.shapes() if s.id() == self.ids["ground"])
-        return GroundPlane(shape, *rectangle)
+        return GroundPlane(shape, *rectangle, sun=self._sun)
 
     def _transform(self, camera: Camera, scalar: bool):
         T = self.mi.ScalarTransform4f if scalar else self.mi.Transform4f
@@ -180,6 +227,21 @@ class FrameRenderer:
         self.params["sensor.to_world"] = self._transform(frame.camera, scalar=not self.jit)
         self._ground(self.sampling == "adaptive")
         self.params.update()
+        self._enclose(frame.vertices, frame.camera)
+
+    def _enclose(self, vertices: dict, camera: Camera) -> None:
+        """Give the flat ground (if any) the boxes of everything else, the moving meshes
+        posed with ``vertices`` (name -> (N, 3)), and the camera's eye."""
+        if self.plane is not None and (self._static_boxes or self._moving):
+            self.plane.enclose(*self.boxes(vertices), np.asarray(camera.origin, np.float64))
+
+    def boxes(self, vertices: dict) -> tuple[np.ndarray, np.ndarray]:
+        """(lower, upper) corners, (K, 3) each, of boxes that hold every mesh but the ground:
+        the parts of the static meshes (:data:`STATIC_PARTS`) and each moving mesh as posed
+        with ``vertices`` (name -> (N, 3))."""
+        boxes = self._static_boxes + [boxes_of(vertices[n]) for n in self._moving]
+        return (np.concatenate([lo for lo, _ in boxes]),
+                np.concatenate([hi for _, hi in boxes]))
 
     def _ground(self, analytic: bool) -> bool:
         """Put the flat ground's mesh in the BVH (``analytic`` False: a uniform render, the
