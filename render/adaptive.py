@@ -63,6 +63,15 @@ GROW = ((0, -1), (-1, 0), (1, 0), (0, 1))
 PAD_TO = 1024
 
 
+def shifted(dx: int, dy: int, width: int, height: int) -> tuple[slice, slice]:
+    """The (rows, columns) of an image whose pixels (x, y) have a pixel (x - dx, y - dy)
+    inside the image: ``a[shifted(dx, dy)] |= b[shifted(-dx, -dy)]`` moves ``b`` by
+    (dx, dy)."""
+    def axis(d, n):
+        return slice(d, n) if d >= 0 else slice(0, n + d)
+    return axis(dy, height), axis(dx, width)
+
+
 @dataclass
 class FrameStats:
     """What one frame cost: camera samples traced (with the padding of the refined list) and
@@ -211,16 +220,18 @@ class AdaptiveRender:
         qy = dr.clip(pixel_y + dy, 0, self.height - 1)
         return mi.UInt32(qy * self.width + qx)
 
-    def _unsettled(self, key, distance, normal):
-        """Pixels (a mask) whose first sample differs from a neighbour's, grown by one.
+    def _unsettled(self, key, distance, normal) -> np.ndarray:
+        """(H, W) bool: the pixels whose first sample differs from a neighbour's, grown by
+        one.
 
         Whether two neighbours differ does not depend on which is asked, so each pixel compares
         itself with its four neighbours ahead (right, and the three below) and keeps the four
-        answers as bits; a pixel is then unsettled if one of its own bits is set, or the bit of
-        a neighbour behind it that points at it. Half the comparisons of asking all eight, and
-        the same pixels."""
+        answers as bits (one kernel, its gathers: half the comparisons of asking all eight);
+        a pixel is then unsettled if one of its own bits is set, or the bit of a neighbour
+        behind it that points at it. Those two steps and the growing are shifts of whole
+        rows and columns, which numpy does in place of drjit's gathers, in a third of their
+        time (the same pixels)."""
         mi, dr = self.mi, self.dr
-        c = self.criteria
         pixel = dr.arange(mi.UInt32, self.width * self.height)
         py = mi.Int32(pixel // self.width)
         px = mi.Int32(pixel) - py * self.width
@@ -233,18 +244,18 @@ class AdaptiveRender:
                                   dr.gather(mi.Float, distance, q, inside),
                                   dr.gather(mi.Vector3f, flat_normal, q, inside))
             bits |= dr.select(inside & differ, mi.UInt32(1 << k), 0)
-        dr.eval(bits)
+        bits = np.asarray(bits.numpy()).reshape(self.height, self.width)
         edge = bits != 0
-        for k, (dx, dy) in enumerate(AHEAD):
-            behind = self._inside(px - dx, py - dy)
-            q_bits = dr.gather(mi.UInt32, bits, self._neighbour(px, py, -dx, -dy), behind)
-            edge |= behind & ((q_bits & (1 << k)) != 0)
-        if not c.grow:
+        for k, (dx, dy) in enumerate(AHEAD):      # (x, y)'s bit k: it differs from (x+dx, y+dy)
+            told = (bits & (1 << k)) != 0
+            edge[shifted(dx, dy, self.width, self.height)] |= told[shifted(
+                -dx, -dy, self.width, self.height)]
+        if not self.criteria.grow:
             return edge
-        dr.eval(edge)
-        grown = mi.Bool(edge)
+        grown = edge.copy()
         for dx, dy in GROW:
-            grown |= dr.gather(mi.Bool, edge, self._neighbour(px, py, dx, dy))
+            grown[shifted(dx, dy, self.width, self.height)] |= edge[shifted(
+                -dx, -dy, self.width, self.height)]
         return grown
 
     def _inside(self, x, y):
@@ -278,7 +289,8 @@ class AdaptiveRender:
         image = dr.ravel(colour)
         dr.eval(image, *seen, *(() if label is None else (label, depth)),
                 *(() if plane is None else (plane,)))
-        self._refined = dr.compress(self._unsettled(*seen)) if spp > 1 else None
+        self._refined = (mi.UInt32(np.flatnonzero(self._unsettled(*seen)).astype(np.uint32))
+                         if spp > 1 else None)
         refined = 0 if self._refined is None else dr.width(self._refined)
         traced, hits = 0, None
         if refined:

@@ -140,7 +140,6 @@ def test_each_pair_compared_once_finds_what_eight_neighbours_find(v1):
         adaptive = AdaptiveRender(mi, renderer.mi_scene, W, H, SPP, crit)
         got = adaptive._unsettled(mi.UInt32(key.ravel()), mi.Float(distance.ravel()),
                                   mi.Vector3f(*normal.reshape(-1, 3).T))
-        got = np.asarray(got.numpy()).reshape(H, W)
         k, d, n = padded(key), padded(distance), padded(normal)
         want = np.zeros((H, W), bool)
         for dx, dy in NEIGHBOURS:
