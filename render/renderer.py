@@ -132,28 +132,13 @@ class FrameRenderer:
                      "rfilter": {"type": RFILTER}, "pixel_format": "rgb",
                      "component_format": "float32"},
             "sampler": {"type": "stratified", "sample_count": self.spp}}
-        self.ids = {}
-        ground, static_boxes, moving = None, [], []
-        for mesh, vertices in scene.vertices(first):
-            ident = mesh_id(mesh.name)
-            self.ids[mesh.name] = ident
-            desc[ident] = self._mesh(ident, mesh.faces, vertices, mesh.colour)
-            if mesh.name == "ground":
-                ground = (mesh.faces, vertices)
-            elif mesh.vertices is None:
-                moving.append((mesh.name, vertices))
-            else:
-                parts = mesh_parts(mesh.faces, len(vertices))
-                static_boxes.append(boxes_of(vertices, parts if parts.max() < STATIC_PARTS
-                                             else None))
-        #: the boxes of what never moves, and the meshes that are boxed anew every frame
-        self._static_boxes, self._moving = static_boxes, [name for name, _ in moving]
+        ground, moving = self._meshes(desc, scene, first)
         self.mi_scene = mi.load_dict(desc)
         self.params = mi.traverse(self.mi_scene)
         #: the flat ground in closed form (:class:`.integrator.GroundPlane`) for adaptive
         #: renders, with the ground mesh out of sight meanwhile; None: a mesh ground
         self.plane = self._flat_ground(ground)
-        self._enclose(dict(moving), camera)
+        self._enclose(moving, camera)
         self._ground_out = False
         self.sampling = sampling if self.jit else "uniform"
         self._adaptive: dict[tuple[int, Criteria], AdaptiveRender] = {}
@@ -167,6 +152,28 @@ class FrameRenderer:
         #: whether the samples also keep the depth at their pixels' centres
         self.label_plane = True
         self.hits = None
+
+    def _meshes(self, desc: dict, scene: Scene, first: Frame):
+        """Every mesh of ``scene`` into the scene dictionary ``desc``, posed as in ``first``,
+        and the boxes of those that never move; returns (the ground's faces and vertices or
+        None, {moving mesh: its vertices in ``first``})."""
+        self.ids = {}
+        ground, static_boxes, moving = None, [], {}
+        for mesh, vertices in scene.vertices(first):
+            ident = mesh_id(mesh.name)
+            self.ids[mesh.name] = ident
+            desc[ident] = self._mesh(ident, mesh.faces, vertices, mesh.colour)
+            if mesh.name == "ground":
+                ground = (mesh.faces, vertices)
+            elif mesh.vertices is None:
+                moving[mesh.name] = vertices
+            else:
+                parts = mesh_parts(mesh.faces, len(vertices))
+                static_boxes.append(boxes_of(vertices, parts if parts.max() < STATIC_PARTS
+                                             else None))
+        #: the boxes of what never moves, and the meshes that are boxed anew every frame
+        self._static_boxes, self._moving = static_boxes, list(moving)
+        return ground, moving
 
     def _lighting(self, light) -> dict:
         """The scene dictionary's integrator (and emitters, for ``scalar_rgb``)."""
