@@ -1,34 +1,24 @@
 """``python -m mukade`` and the ``mukade`` program: the command line.
 
-A stop while the command line is still being imported (a second or more on a slow machine:
-numpy, the job format, the engine) ends as any other stop does, with one line and the
-shell's status, instead of a traceback."""
+The command line is imported inside the same guard that runs it
+(:func:`mukade.jobs.engine.console.run_command`), so a stop while it is still being imported
+(a second or more on a slow machine: numpy, the job format, the engine) ends as any other
+stop does, with one line and the shell's status, instead of a traceback."""
 
 from __future__ import annotations
 
-import signal
 import sys
 
-from mukade.errors import INTERRUPTED, TERMINATED, Terminated
+from mukade.jobs.engine.console import run_command
 
 
-def _terminate(signum, frame):
-    raise Terminated()
+def _command_line() -> int:
+    from mukade.jobs.runner.cli import main as command_line
+    return command_line()
 
 
 def main() -> int:
-    previous = signal.signal(signal.SIGTERM, _terminate)
-    try:
-        from mukade.jobs.runner.cli import main as command_line
-    except Terminated:
-        print("mukade: stopped by SIGTERM", file=sys.stderr)
-        return TERMINATED
-    except KeyboardInterrupt:
-        print("mukade: interrupted", file=sys.stderr)
-        return INTERRUPTED
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-    return command_line()
+    return run_command(_command_line)
 
 
 if __name__ == "__main__":
