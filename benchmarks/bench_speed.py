@@ -6,8 +6,9 @@ Figures (verification 1, frame 150, 960x540, the default preset 'preview': adapt
      linear RMSE against the renderer's own 1024-spp uniform render (sRGB RMSE beside it);
      the pixels refined, and the oracle's bound: the pixels whose first sample alone is more
      than 2/255 (sRGB, any channel) from the 1024-spp render;
-  2. run: `mukade run jobs/paper/verification1.toml` end to end (301 frames, 2 workers), and
-     its per-frame stage timings from the manifest (sums over both workers / 301);
+  2. run: `mukade run jobs/paper/verification1.toml` end to end (301 frames, 2 workers), its
+     per-frame stage timings from the manifest (sums over both workers / 301), and the CPU
+     time of every process it started (main, frame workers, ffmpeg: where the cores went);
   3. first frame: a worker's first frame (scene built, then posed and rendered) with drjit's
      kernel cache empty (a fresh HOME) and warm, two workers at once as a run starts them;
      and a three-frame `mukade run` end to end, cold and warm.
@@ -27,14 +28,16 @@ import argparse
 import json
 import os
 import re
+import resource
 import shutil
 import statistics
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
-from bench_scale import run
+from bench_scale import MUKADE, run
 from checks import report
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -116,6 +119,55 @@ def mukade_run(env: dict, job: str, out: Path) -> tuple[float, dict]:
     return run(["run", job, "--out", str(out), "--force", "-q"], env)
 
 
+def _tree_cpu(root: int) -> dict[int, tuple[str, float]]:
+    """{pid: (role, CPU seconds so far)} of ``root`` and every process under it (Linux)."""
+    tick = os.sysconf("SC_CLK_TCK")
+    out, todo = {}, [root]
+    while todo:
+        pid = todo.pop()
+        try:
+            with open(f"/proc/{pid}/stat") as f:
+                stat = f.read()
+            with open(f"/proc/{pid}/cmdline", "rb") as f:
+                cmd = f.read().replace(b"\0", b" ").decode(errors="replace")
+            for task in os.listdir(f"/proc/{pid}/task"):
+                with open(f"/proc/{pid}/task/{task}/children") as f:
+                    todo += [int(c) for c in f.read().split()]
+        except OSError:                                  # it ended meanwhile
+            continue
+        fields = stat[stat.rindex(")") + 2:].split()
+        role = ("main" if pid == root else "ffmpeg" if "ffmpeg" in cmd else
+                "workers" if "spawn_main" in cmd else "other")
+        out[pid] = role, (int(fields[11]) + int(fields[12])) / tick
+    return out
+
+
+def cpu_run(env: dict, job: str, out: Path) -> tuple[float, dict, dict]:
+    """(wall seconds, manifest, CPU seconds by process role) of a ``mukade run``: the main
+    process (simulation, plots, collecting, the video's frames), its frame workers and
+    ffmpeg. The total is the kernel's count for every process the run started; the roles,
+    sampled every 0.1 s, miss at most that much of each process's end."""
+    args = ["run", job, "--out", str(out), "--force", "-q"]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    start = time.perf_counter()
+    proc = subprocess.Popen([str(MUKADE), *args], env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True)
+    last: dict[int, tuple[str, float]] = {}
+    while proc.poll() is None:
+        last.update(_tree_cpu(proc.pid))
+        time.sleep(0.1)
+    wall = time.perf_counter() - start
+    if proc.returncode != 0:
+        sys.exit(f"mukade {' '.join(args)} failed:\n{proc.stderr.read()[-2000:]}")
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = {role: 0.0 for role in ("main", "workers", "ffmpeg", "other")}
+    for role, seconds in last.values():
+        cpu[role] += seconds
+    cpu["total"] = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
+    cpu["cores_busy"] = cpu["total"] / wall
+    return wall, json.loads((out / "manifest.json").read_text()), cpu
+
+
 def first_frames(env: dict, home: Path) -> dict:
     """Two workers' first frames at once (the larger of the two), in ``home``."""
     env = dict(env, HOME=str(home))
@@ -145,12 +197,14 @@ def measure(env: dict, tmp: Path, name: str, args) -> dict:
     tmp.mkdir(parents=True)
     got = {"frame": python(FRAME, env, str(args.repeats))}
     if not args.skip_run:
-        wall, manifest = mukade_run(env, "paper/verification1", tmp / f"run-{name}")
+        wall, manifest, cpu = cpu_run(env, "paper/verification1", tmp / f"run-{name}")
         frames = manifest["render"]["frames_rendered"]
         got["run"] = {"wall_s": wall, **{k: v / frames for k, v in
                                           manifest["render"]["timings"].items()
                                           if k in ("render_s", "update_s", "write_s",
-                                                   "composite_s", "pose_s")}}
+                                                   "composite_s", "pose_s")},
+                      "plots_s": manifest["timings"].get("plots_s", 0.0)}
+        got["cpu"] = cpu
     home = tmp / f"home-{name}"
     home.mkdir()
     got["first_cold"] = first_frames(env, home)
@@ -204,6 +258,12 @@ def show(results: dict[str, dict], ratios: dict) -> None:
             ("  update", "run", "update_s", "{:.3f} s"),
             ("  composite", "run", "composite_s", "{:.3f} s"),
             ("  write", "run", "write_s", "{:.3f} s"),
+            ("  plots (beside the frames)", "run", "plots_s", "{:.1f} s"),
+            ("  CPU, every process", "cpu", "total", "{:.1f} s"),
+            ("    main: plots, collect, video", "cpu", "main", "{:.1f} s"),
+            ("    frame workers", "cpu", "workers", "{:.1f} s"),
+            ("    ffmpeg", "cpu", "ffmpeg", "{:.1f} s"),
+            ("    cores busy (CPU / wall)", "cpu", "cores_busy", "{:.2f}"),
             ("first frame, cold cache (2 at once)", "first_cold", "first_s", "{:.2f} s"),
             ("  worker set-up before it", "first_cold", "setup_s", "{:.2f} s"),
             ("first frame, warm cache", "first_warm", "first_s", "{:.2f} s"),
