@@ -24,9 +24,11 @@ import logging
 import math
 import multiprocessing
 import os
+import pickle
 import signal
 import socket
 import sys
+import tempfile
 import threading
 import time
 from collections import deque
@@ -169,13 +171,17 @@ def _signals_blocked():
                 os.kill(os.getpid(), sig)
 
 
-def _init_worker(worker_type, setup, parent: int) -> None:
+def _init_worker(setup_file: str, parent: int) -> None:
+    """A worker process's start: ``setup_file`` holds its worker type and setup, pickled
+    (:func:`_setup_file`); ``parent`` is the pid of the run that starts it."""
     global _worker
     die_with_parent(parent)
     # a Ctrl-C at the terminal goes to the parent only, which then stops the workers (Mitsuba
     # answers SIGINT by cutting a render short, which must never pass for a finished frame)
     os.setpgrp()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    with open(setup_file, "rb") as f:      # the imports the two need, with stops held back
+        worker_type, setup = pickle.load(f)
     on_stop = getattr(worker_type, "on_stop", None)
 
     def terminated(*_):                  # the parent stops the pool: clean up, then end
@@ -196,13 +202,37 @@ def _run_chunk(items):
 ONE_THREAD = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
-def _new_pool(worker_type, setup, workers: int) -> ProcessPoolExecutor:
+@contextlib.contextmanager
+def _setup_file(worker_type, setup) -> Iterator[str]:
+    """The path of a file with the worker type and its setup, pickled, that each worker
+    process reads as it starts. A process gets them from a file rather than with its start:
+    Python writes what a new process starts with into a pipe and waits until the process has
+    read it all, so a worker that died before it had (a frame's setup holds the whole
+    trajectory, megabytes) left the run waiting for ever. On Linux the file has no name (the
+    workers open it through this process's /proc entry), so not even a killed run leaves it
+    behind; elsewhere it is a temporary file, removed when the work ends."""
+    with tempfile.TemporaryFile(prefix="mukade-workers-") as f:
+        pickle.dump((worker_type, setup), f, protocol=pickle.HIGHEST_PROTOCOL)
+        f.flush()
+        path = f"/proc/{os.getpid()}/fd/{f.fileno()}"
+        if os.path.exists(path):
+            yield path
+            return
+    fd, path = tempfile.mkstemp(prefix="mukade-workers-", suffix=".pickle")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            pickle.dump((worker_type, setup), f, protocol=pickle.HIGHEST_PROTOCOL)
+        yield path
+    finally:
+        os.unlink(path)
+
+
+def _new_pool(setup_file: str, workers: int) -> ProcessPoolExecutor:
     for var, value in ONE_THREAD.items():     # read by numpy when a spawned worker loads it
         os.environ.setdefault(var, value)
     return ProcessPoolExecutor(max_workers=max(1, workers),
                                mp_context=multiprocessing.get_context("spawn"),
-                               initializer=_init_worker,
-                               initargs=(worker_type, setup, os.getpid()))
+                               initializer=_init_worker, initargs=(setup_file, os.getpid()))
 
 
 def _stop(pool: ProcessPoolExecutor) -> None:
@@ -231,9 +261,14 @@ def run_local(worker_type, setup, chunks, workers: int,
     A chunk that fails (its worker died, or raised) is retried once in a fresh pool, an item
     at a time, so that an item failing again is named in the error ("frame 13 failed twice:
     ...", with ``name(item)``) while its neighbours still get done."""
+    with _setup_file(worker_type, setup) as setup_file:
+        yield from _run_pools(setup_file, chunks, workers, name)
+
+
+def _run_pools(setup_file: str, chunks, workers: int, name) -> Iterator[list]:
     pending: deque = deque(chunks)
     inflight: deque = deque()
-    pool = _new_pool(worker_type, setup, workers)
+    pool = _new_pool(setup_file, workers)
     try:
         while pending or inflight:
             while pending and len(inflight) < 2 * workers:
@@ -244,7 +279,7 @@ def run_local(worker_type, setup, chunks, workers: int,
                     if inflight:
                         break                   # the failure shows in a chunk in flight
                     _stop(pool)                 # broken between chunks: start afresh
-                    pool = _new_pool(worker_type, setup, workers)
+                    pool = _new_pool(setup_file, workers)
                     continue
                 inflight.append((pending.popleft(), future))
             chunk, future = inflight.popleft()
@@ -256,7 +291,7 @@ def run_local(worker_type, setup, chunks, workers: int,
                 pending.extendleft(reversed([c for c, _ in inflight]))
                 inflight.clear()
                 _stop(pool)
-                pool = _new_pool(worker_type, setup, workers)
+                pool = _new_pool(setup_file, workers)
                 result = []
                 for item in chunk:
                     try:

@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 
 import pytest
-from helpers import MUKADE, mukade
+from helpers import MUKADE, TESTS, mukade
 
 from mukade.jobs.runner.cli import main
 
@@ -177,6 +177,39 @@ def test_a_worker_whose_run_died_while_it_started_ends_at_once(told, status, say
     run = subprocess.run([sys.executable, "-c", WORKER_START, told], capture_output=True,
                          text=True, timeout=60)
     assert (run.returncode, run.stdout.strip(), run.stderr) == (status, says, ""), run.stderr
+
+
+#: run_local over two chunks with the helpers' worker type and a setup of megabytes (as a
+#: frame's is: the whole trajectory)
+DYING_WORKERS = """
+import os, sys
+if sys.argv[1] == "dies":
+    os.environ["MUKADE_TEST_WORKER_DIES"] = str(os.getpid())
+from helpers.workers import Echo
+from mukade.errors import MukadeError
+from mukade.jobs.engine.executors import run_local
+try:
+    print(list(run_local(Echo, b"x" * 4_000_000, [[1], [2]], workers=2)))
+except MukadeError as exc:
+    print("error:", exc)
+"""
+
+
+@pytest.mark.parametrize("dies", [False, True])
+def test_a_worker_that_dies_while_it_starts_is_an_error_not_a_hang(dies, tmp_path):
+    """A worker process that ends before it has read its setup (its imports crash, the OOM
+    killer, a kill -9) makes the run fail within seconds, naming the item; Python's own
+    start of a process, given the setup, waited for ever for the dead process to read it."""
+    env = dict(os.environ, PYTHONPATH=str(TESTS) + os.pathsep + os.environ.get("PYTHONPATH", ""),
+               TMPDIR=str(tmp_path))
+    run = subprocess.run([sys.executable, "-c", DYING_WORKERS, "dies" if dies else "lives"],
+                         capture_output=True, text=True, timeout=60, env=env)
+    assert run.returncode == 0, run.stderr
+    if dies:
+        assert run.stdout.startswith("error: 1 failed twice: its worker process died"), run.stdout
+    else:
+        assert run.stdout.strip() == "[[(1, 4000000)], [(2, 4000000)]]"
+    assert list(tmp_path.iterdir()) == []                 # no setup file is left
 
 
 def test_a_folder_never_holds_two_runs(tiny_job, tmp_path, llvm_variant):
