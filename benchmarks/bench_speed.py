@@ -37,7 +37,6 @@ import tempfile
 import time
 from pathlib import Path
 
-from bench_scale import MUKADE, run
 from checks import report
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -115,8 +114,13 @@ def python(code: str, env: dict, *args: str) -> dict:
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 
+#: the command line of the checkout that ``env`` imports (``python -m mukade``: the installed
+#: ``mukade`` program is this checkout's entry point, which an older commit may not have)
+MUKADE_MODULE = [sys.executable, "-m", "mukade"]
+
+
 def mukade_run(env: dict, job: str, out: Path) -> tuple[float, dict]:
-    return run(["run", job, "--out", str(out), "--force", "-q"], env)
+    return cpu_run(env, job, out)[:2]
 
 
 def _tree_cpu(root: int) -> dict[int, tuple[str, float]]:
@@ -150,15 +154,17 @@ def cpu_run(env: dict, job: str, out: Path) -> tuple[float, dict, dict]:
     args = ["run", job, "--out", str(out), "--force", "-q"]
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    proc = subprocess.Popen([str(MUKADE), *args], env=env, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE, text=True)
-    last: dict[int, tuple[str, float]] = {}
-    while proc.poll() is None:
-        last.update(_tree_cpu(proc.pid))
-        time.sleep(0.1)
-    wall = time.perf_counter() - start
-    if proc.returncode != 0:
-        sys.exit(f"mukade {' '.join(args)} failed:\n{proc.stderr.read()[-2000:]}")
+    with tempfile.TemporaryFile("w+") as err:           # read at the end: never a full pipe
+        proc = subprocess.Popen([*MUKADE_MODULE, *args], env=env, stdout=subprocess.DEVNULL,
+                                stderr=err, text=True, cwd=ROOT)
+        last: dict[int, tuple[str, float]] = {}
+        while proc.poll() is None:
+            last.update(_tree_cpu(proc.pid))
+            time.sleep(0.1)
+        wall = time.perf_counter() - start
+        if proc.returncode != 0:
+            err.seek(0)
+            sys.exit(f"mukade {' '.join(args)} failed:\n{err.read()[-2000:]}")
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = {role: 0.0 for role in ("main", "workers", "ffmpeg", "other")}
     for role, seconds in last.values():
