@@ -23,6 +23,7 @@ import contextlib
 import logging
 import math
 import multiprocessing
+import multiprocessing.reduction
 import os
 import pickle
 import signal
@@ -171,17 +172,17 @@ def _signals_blocked():
                 os.kill(os.getpid(), sig)
 
 
-def _init_worker(setup_file: str, parent: int) -> None:
+def _init_worker(setup_file: _Setup, parent: int) -> None:
     """A worker process's start: ``setup_file`` holds its worker type and setup, pickled
-    (:func:`_setup_file`); ``parent`` is the pid of the run that starts it."""
+    (:class:`_Setup`); ``parent`` is the pid of the run that starts it."""
     global _worker
     die_with_parent(parent)
     # a Ctrl-C at the terminal goes to the parent only, which then stops the workers (Mitsuba
     # answers SIGINT by cutting a render short, which must never pass for a finished frame)
     os.setpgrp()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    with open(setup_file, "rb") as f:      # the imports the two need, with stops held back
-        worker_type, setup = pickle.load(f)
+    worker_type, setup = setup_file.load()     # their imports, with stops held back
+    os.close(setup_file.fd)
     on_stop = getattr(worker_type, "on_stop", None)
 
     def terminated(*_):                  # the parent stops the pool: clean up, then end
@@ -202,32 +203,48 @@ def _run_chunk(items):
 ONE_THREAD = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
+class _Setup:
+    """A worker type and its setup, pickled into an open file that each worker process gets
+    as a descriptor of its own when it is started (passed like the pool's pipes are).
+
+    They go in a file rather than with the process's start: Python writes what a new process
+    starts with into a pipe and waits until the process has read it all, so a worker that
+    died before it had (a frame's setup holds the whole trajectory, megabytes: an import that
+    crashes, the OOM killer, a kill -9) left the run waiting for ever. The file has no name
+    where the system allows (Linux), so not even a killed run leaves it behind."""
+
+    def __init__(self, fd: int):
+        self.fd = fd
+
+    def __reduce__(self):
+        # while a process starts: its own copy of the descriptor, passed as the pool's pipes
+        return _passed_setup, (multiprocessing.reduction.DupFd(self.fd),)
+
+    def load(self):
+        """(worker type, setup), read whole whatever the descriptor's offset (the parent's
+        and every worker's descriptors share it)."""
+        size, parts = os.fstat(self.fd).st_size, []
+        while (done := sum(map(len, parts))) < size:
+            part = os.pread(self.fd, size - done, done)
+            if not part:
+                break
+            parts.append(part)
+        return pickle.loads(b"".join(parts))
+
+
+def _passed_setup(dup) -> _Setup:
+    return _Setup(dup.detach())
+
+
 @contextlib.contextmanager
-def _setup_file(worker_type, setup) -> Iterator[str]:
-    """The path of a file with the worker type and its setup, pickled, that each worker
-    process reads as it starts. A process gets them from a file rather than with its start:
-    Python writes what a new process starts with into a pipe and waits until the process has
-    read it all, so a worker that died before it had (a frame's setup holds the whole
-    trajectory, megabytes) left the run waiting for ever. On Linux the file has no name (the
-    workers open it through this process's /proc entry), so not even a killed run leaves it
-    behind; elsewhere it is a temporary file, removed when the work ends."""
+def _setup_file(worker_type, setup) -> Iterator[_Setup]:
     with tempfile.TemporaryFile(prefix="mukade-workers-") as f:
         pickle.dump((worker_type, setup), f, protocol=pickle.HIGHEST_PROTOCOL)
         f.flush()
-        path = f"/proc/{os.getpid()}/fd/{f.fileno()}"
-        if os.path.exists(path):
-            yield path
-            return
-    fd, path = tempfile.mkstemp(prefix="mukade-workers-", suffix=".pickle")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            pickle.dump((worker_type, setup), f, protocol=pickle.HIGHEST_PROTOCOL)
-        yield path
-    finally:
-        os.unlink(path)
+        yield _Setup(f.fileno())
 
 
-def _new_pool(setup_file: str, workers: int) -> ProcessPoolExecutor:
+def _new_pool(setup_file: _Setup, workers: int) -> ProcessPoolExecutor:
     for var, value in ONE_THREAD.items():     # read by numpy when a spawned worker loads it
         os.environ.setdefault(var, value)
     return ProcessPoolExecutor(max_workers=max(1, workers),
@@ -265,7 +282,7 @@ def run_local(worker_type, setup, chunks, workers: int,
         yield from _run_pools(setup_file, chunks, workers, name)
 
 
-def _run_pools(setup_file: str, chunks, workers: int, name) -> Iterator[list]:
+def _run_pools(setup_file: _Setup, chunks, workers: int, name) -> Iterator[list]:
     pending: deque = deque(chunks)
     inflight: deque = deque()
     pool = _new_pool(setup_file, workers)
