@@ -223,13 +223,13 @@ class _Setup:
     def load(self):
         """(worker type, setup), read whole whatever the descriptor's offset (the parent's
         and every worker's descriptors share it)."""
-        size, parts = os.fstat(self.fd).st_size, []
-        while (done := sum(map(len, parts))) < size:
-            part = os.pread(self.fd, size - done, done)
+        size, data = os.fstat(self.fd).st_size, bytearray()
+        while len(data) < size:
+            part = os.pread(self.fd, size - len(data), len(data))
             if not part:
                 break
-            parts.append(part)
-        return pickle.loads(b"".join(parts))
+            data += part
+        return pickle.loads(data)
 
 
 def _passed_setup(dup) -> _Setup:
