@@ -86,6 +86,35 @@ def footfalls(traj: Trajectory, m: int) -> np.ndarray:
     return out.reshape(n, 2, k, 2)
 
 
+#: the most footfall pairs whose distances are held at once (:func:`_nearest`)
+PAIRS_AT_ONCE = 1 << 20
+
+
+def _nearest(mine: np.ndarray, front: np.ndarray) -> np.ndarray:
+    """(..., K) the distance from each point of ``mine`` (..., K, 2) to the nearest point of
+    ``front`` (..., K, 2) of the same leading indices, NaN points left out (inf where
+    there is none). Every pair is compared, a block of points at a time, so that memory
+    stays linear in K (the pairs' count is in the job's work estimate)."""
+    lead, k = mine.shape[:-2], mine.shape[-2]
+    out = np.full(lead + (k,), np.inf)
+    block = max(1, PAIRS_AT_ONCE // max(k, 1))
+    for index in np.ndindex(*lead):
+        there = front[index]
+        there = there[~np.isnan(there).any(axis=-1)]
+        if not len(there):
+            continue
+        here, tx, ty = mine[index], there[:, 0], there[:, 1]
+        for a in range(0, k, block):
+            dx = here[a:a + block, 0, None] - tx
+            dy = here[a:a + block, 1, None] - ty
+            # the least squared distance, then its root: the norm's own numbers, since the
+            # root is monotonic and exactly rounded
+            least = np.min(dx * dx + dy * dy, axis=-1)
+            least[np.isnan(here[a:a + block]).any(axis=-1)] = np.inf
+            out[index + (slice(a, a + block),)] = np.sqrt(least)
+    return out
+
+
 def footfall_errors(traj: Trajectory, m: int, falls: np.ndarray | None = None) -> np.ndarray:
     """How far each follower's footfall lands from the nearest footfall of the same side of
     the segment in front (metres), one value per footfall that the run shows: a contact's
@@ -96,9 +125,7 @@ def footfall_errors(traj: Trajectory, m: int, falls: np.ndarray | None = None) -
     if falls.shape[0] < 2:
         return np.zeros(0)
     mine, front = falls[1:], falls[:-1]                              # (N-1, 2, K, 2)
-    with np.errstate(invalid="ignore"):
-        dist = np.linalg.norm(mine[:, :, :, None, :] - front[:, :, None, :, :], axis=-1)
-    nearest = np.min(np.where(np.isnan(dist), np.inf, dist), axis=-1)   # (N-1, 2, K)
+    nearest = _nearest(mine, front)                                  # (N-1, 2, K)
     first_y = np.min(np.where(np.isnan(front[..., 1]), np.inf, front[..., 1]), axis=-1)
     ys = falls[..., 1][~np.isnan(falls[..., 1])]
     moving = len(ys) > 1 and np.ptp(ys) > 1e-9        # the model's feet come down ahead

@@ -175,10 +175,17 @@ class Course:
             lap = 2.0 * math.pi / abs(k)
             return s + round((near - s) / lap) * lap
         s, centre = self._dense()
-        d2 = ((centre - q) ** 2).sum(axis=-1)
-        d2 = np.where(np.abs(s - near) <= window, d2, np.inf)
-        i = int(np.argmin(d2))
-        best, best_s = d2[i], s[i]
+        # the samples within the window only (``s`` rises): the search costs the window's
+        # length, not the course's
+        a = max(int(np.searchsorted(s, near - window, side="left")) - 1, 0)
+        b = int(np.searchsorted(s, near + window, side="right")) + 1
+        d2 = ((centre[a:b] - q) ** 2).sum(axis=-1)
+        d2 = np.where(np.abs(s[a:b] - near) <= window, d2, np.inf)
+        if np.isfinite(d2).any():
+            i = a + int(np.argmin(d2))
+            best, best_s = d2[i - a], s[i]
+        else:                                        # none near: the first, as ever
+            i, best, best_s = 0, np.inf, s[0]
         for j in (i - 1, i):                     # refine on the chords either side
             if 0 <= j < len(s) - 1:
                 a, b = centre[j], centre[j + 1]

@@ -133,6 +133,11 @@ class FKSettings:
     smoothing: float = 0.01
 
 
+#: the lowest friction coefficient of the physics legs' feet: the slipperiest pairs of real
+#: surfaces (wet ice, PTFE) have 0.01 to 0.05
+MIN_FRICTION = 0.01
+
+
 @dataclass(frozen=True)
 class PhysicsSettings:
     """friction : Coulomb friction coefficient mu of the feet on the ground.

@@ -344,20 +344,18 @@ def simulate_physics(spec: ModelSpec, times: np.ndarray,
     n = spec.dims.segments
     ids = _ids(mujoco, model, n)
     steps = int(round(times[-1] / model.opt.timestep))
-    step_t = np.arange(steps + 1) * model.opt.timestep
-    commands = _Commands(spec, settings, step_t, model.opt.timestep)
-    legs, yaw, leg_cmd, yaw_cmd = commands.legs, commands.yaw, commands.leg, commands.body
+    commands = _Commands(spec, settings, steps, model.opt.timestep)
     # start in the gait's own pose at t = 0, the head at its height, and let it settle
-    data.qpos[ids["leg_q"]] = legs[0].reshape(-1)
+    data.qpos[ids["leg_q"]] = commands.legs[0].reshape(-1)
     if n > 1:
-        data.qpos[ids["yaw_q"]] = yaw[0]
+        data.qpos[ids["yaw_q"]] = commands.yaw[0]
         if len(ids["pitch_q"]):
             data.qpos[ids["pitch_q"]] = _start_pose(spec, Geometry.of(spec))[1]
     mujoco.mj_forward(model, data)
     F = len(times)
     out = {"body": np.empty((F, n, 3)), "forward": np.empty((F, n, 3)),
            "feet": np.empty((F, n, 2, 3)), "angles": np.empty((F, n, 2, 3)),
-           "normal": np.zeros((F, n, 2))}
+           "normal": np.zeros((F, n, 2)), "target": np.empty((F, n, 2, 3))}
     at = np.rint(times / model.opt.timestep).astype(np.int64)
     work = 0.0
     driven = settings.body == "driven" and n > 1
@@ -367,29 +365,37 @@ def simulate_physics(spec: ModelSpec, times: np.ndarray,
     touch = np.array(data.sensordata[:2 * n])
     count = 1
     f = 0
-    for step in range(steps + 1):
-        while f < F and at[f] == step:
-            _sample(model, data, ids, out, f)
-            out["normal"][f] = (touch / count).reshape(n, 2)
-            touch[:], count = 0.0, 0
-            f += 1
-        if step == steps:
-            break
-        commands.steer(step, data, ids)
-        data.ctrl[:len(ids["leg_q"])] = leg_cmd[step].reshape(-1)
-        if driven:
-            data.ctrl[len(ids["leg_q"]):] = yaw_cmd[step]
-        mujoco.mj_step(model, data)
-        touch += data.sensordata[:2 * n]
-        count += 1
-        power = data.actuator_force * data.actuator_velocity
-        work += float(power[power > 0].sum()) * model.opt.timestep
+    watch = _Watch(mujoco, spec.label)
+    try:
+        for step in range(steps + 1):
+            if step < steps:                   # (the last step ends the run: no chunk)
+                commands.steer(step, data, ids)
+            row = commands.at(step)
+            while f < F and at[f] == step:
+                watch.check(data, step * model.opt.timestep)
+                _sample(model, data, ids, out, f)
+                out["normal"][f] = (touch / count).reshape(n, 2)
+                out["target"][f] = commands.legs[row]
+                touch[:], count = 0.0, 0
+                f += 1
+            if step == steps:
+                break
+            data.ctrl[:len(ids["leg_q"])] = commands.leg[row].reshape(-1)
+            if driven:
+                data.ctrl[len(ids["leg_q"]):] = commands.body[row]
+            mujoco.mj_step(model, data)
+            touch += data.sensordata[:2 * n]
+            count += 1
+            power = data.actuator_force * data.actuator_velocity
+            work += float(power[power > 0].sum()) * model.opt.timestep
+    finally:
+        watch.close()
     if F > 1:                      # the start ends no frame: it takes the first frame's mean
         out["normal"][0] = out["normal"][1]
     theta = spec.gait_law().theta(times)[:, None] - np.arange(n) * segment_lag(spec)
     weight = float(np.sum(model.body_mass)) * settings.gravity
     stance = out["normal"] > 1e-3 * weight / n
-    target = legs[at].reshape(F, n, 2, 3)
+    target = out["target"]
     return PhysicsModel(
         body=out["body"], forward=out["forward"], phase=theta, stance=stance,
         feet=out["feet"], angles=out["angles"], normal_force=out["normal"], target=target,
@@ -398,50 +404,104 @@ def simulate_physics(spec: ModelSpec, times: np.ndarray,
         lag=segment_lag(spec))
 
 
-class _Commands:
-    """The servos' targets and commands, step by step. The commands lead their targets by
-    damping / gain times the target's rate, so that the joints' damping does not make them lag
-    (a PD law on the target's motion). On the straight track they are all computed at once;
-    on a course, a quarter cycle at a time (``steer.CHUNK``), each chunk's strides steered
-    from where the body is at its start (``steer.BodySteering``)."""
+#: MuJoCo's warnings that mean its state is no longer the model's (it resets it on the
+#: first three): a run that meets one stops
+FATAL_WARNINGS = ("mjWARN_BADQACC", "mjWARN_BADQVEL", "mjWARN_BADQPOS", "mjWARN_BADCTRL",
+                  "mjWARN_CONTACTFULL", "mjWARN_CNSTRFULL")
 
-    def __init__(self, spec: ModelSpec, settings: PhysicsSettings, step_t: np.ndarray,
-                 dt: float):
-        self.spec, self.settings, self.step_t, self.dt = spec, settings, step_t, dt
+
+class Unstable(MukadeError):
+    """MuJoCo could no longer integrate a model: which, when and what it said
+    (:meth:`blamed` adds the setting most likely at fault, :mod:`.stability`)."""
+
+    def __init__(self, label: str, t: float, said: str):
+        self.label, self.t, self.said = label, t, said
+        super().__init__(f"model {label!r}: the physics became unstable by t = {t:.3f} s "
+                         f"(MuJoCo: {said})")
+
+    def __reduce__(self):
+        return type(self), (self.label, self.t, self.said)
+
+    def blamed(self, key: str, words: str) -> MukadeError:
+        return MukadeError(f"{self.lines[0]}; the setting most likely at fault: {key} "
+                           f"({words})")
+
+
+class _Watch:
+    """MuJoCo's warnings during a run: its words are kept (not printed, nor logged to a
+    MUJOCO_LOG.TXT in the current folder), and a run that meets one of
+    :data:`FATAL_WARNINGS` stops at the next sample (:class:`Unstable`)."""
+
+    def __init__(self, mujoco, label: str):
+        self.label, self.said = label, []
+        self.kinds = [int(getattr(mujoco.mjtWarning, name)) for name in FATAL_WARNINGS]
+        self.mujoco, self.before = mujoco, mujoco.get_mju_user_warning()
+        mujoco.set_mju_user_warning(self.said.append)
+
+    def close(self) -> None:
+        self.mujoco.set_mju_user_warning(self.before)
+
+    def check(self, data, t: float) -> None:
+        if not any(data.warning[k].number for k in self.kinds):
+            return
+        said = (self.said[0] if self.said else "a warning").strip().rstrip(".")
+        raise Unstable(self.label, t, said.split(". Time =")[0])
+
+
+#: physics steps whose commands are held at once on the straight track (a chunk's worth of
+#: arrays: the memory of a run does not grow with its number of steps)
+COMMAND_STEPS = 4096
+
+
+class _Commands:
+    """The servos' targets and commands, step by step, held a chunk at a time. The commands
+    lead their targets by damping / gain times the target's rate, so that the joints' damping
+    does not make them lag (a PD law on the target's motion). On the straight track a chunk
+    is :data:`COMMAND_STEPS` steps, its rates from one step either side of it (so that they
+    are the same numbers as over the whole run at once); on a course, a quarter cycle
+    (``steer.CHUNK``), each chunk's strides steered from where the body is at its start
+    (``steer.BodySteering``) and its rates from the chunk alone."""
+
+    def __init__(self, spec: ModelSpec, settings: PhysicsSettings, steps: int, dt: float):
+        self.spec, self.settings, self.steps, self.dt = spec, settings, steps, dt
         self.steering = None if spec.world.path.straight else BodySteering(spec)
         if self.steering is None:
-            self._fill(0, len(step_t) - 1, None)
+            self.chunk = COMMAND_STEPS
+            self._fill(0, min(self.chunk - 1, steps), None)
             return
-        n, k = spec.dims.segments, len(step_t)
-        self.legs, self.leg = np.empty((k, n, 2, 3)), np.empty((k, n, 2, 3))
-        self.yaw, self.body = np.empty((k, n - 1)), np.empty((k, n - 1))
         self.chunk = max(1, int(round(CHUNK / (spec.gait.cycle_speed * math.pi * dt))))
         self.now = 0.0
-        self._fill(0, min(self.chunk, k - 1), np.zeros(min(self.chunk, k - 1) + 1))
+        self._fill(0, min(self.chunk, steps), np.zeros(min(self.chunk, steps) + 1))
 
     def _fill(self, a: int, b: int, steering: np.ndarray | None) -> None:
-        """Targets and commands of steps a to b (inclusive) under ``steering``."""
+        """Hold the targets and commands of steps a to b (inclusive) under ``steering``."""
         s = self.settings
-        legs, yaw = targets(self.spec, self.step_t[a:b + 1], steering)
+        lo, hi = (a, b) if steering is not None else (max(a - 1, 0), min(b + 1, self.steps))
+        legs, yaw = targets(self.spec, np.arange(lo, hi + 1) * self.dt, steering)
         rate = np.gradient(legs, self.dt, axis=0) if len(legs) > 1 else np.zeros_like(legs)
         leg = legs + (s.leg_damping / s.leg_gain) * rate
         yaw_rate = np.gradient(yaw, self.dt, axis=0) if len(yaw) > 1 else 0.0 * yaw
         body = yaw + (s.body_damping / s.body_gain) * yaw_rate
-        if steering is None:
-            self.legs, self.yaw, self.leg, self.body = legs, yaw, leg, body
-        else:
-            self.legs[a:b + 1], self.yaw[a:b + 1] = legs, yaw
-            self.leg[a:b + 1], self.body[a:b + 1] = leg, body
+        keep = slice(a - lo, b - lo + 1)
+        self.first, self.last = a, b
+        self.legs, self.yaw, self.leg, self.body = legs[keep], yaw[keep], leg[keep], body[keep]
+
+    def at(self, step: int) -> int:
+        """The row of ``step`` in the chunk held (the next chunk of the straight track is
+        made when the step is past this one)."""
+        if step > self.last and self.steering is None:
+            self._fill(step, min(step + self.chunk - 1, self.steps), None)
+        return step - self.first
 
     def steer(self, step: int, data, ids: dict) -> None:
         """At the start of each chunk after the first, decide its steering from the body's
         state and fill its commands (the steering ramps from the last decision to this)."""
         if self.steering is None or step == 0 or step % self.chunk:
             return
-        b = min(step + self.chunk, len(self.step_t) - 1)
+        b = min(step + self.chunk, self.steps)
         centres = data.xpos[ids["segments"]][:, :2]
-        after = self.steering.decide(centres, float(self.step_t[step]))
-        t = self.step_t[step:b + 1]
+        after = self.steering.decide(centres, step * self.dt)
+        t = np.arange(step, b + 1) * self.dt
         ramp = (t - t[0]) / max(t[-1] - t[0], 1e-12)
         self._fill(step, b, self.now + (after - self.now) * ramp)
         self.now = after

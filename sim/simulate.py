@@ -13,7 +13,7 @@ from dataclasses import asdict
 
 import numpy as np
 
-from . import fk, physics, steer
+from . import fk, physics, stability, steer
 from .follow import ArcTable, follower_phases, stationary_shift
 from .gait import LEFT, RIGHT, SineGait
 from .lead import LeadPath
@@ -217,7 +217,7 @@ def _merge(models: Sequence[ModelSpec], times: np.ndarray) -> dict[str, np.ndarr
                    mass=np.full(M, np.nan), positive_work=np.full(M, np.nan))
     for i, spec in enumerate(models):
         if spec.gait.legs == "physics":
-            _put_physics(out, holds, i, spec.dims.segments, physics.simulate_physics(spec, times))
+            _put_physics(out, holds, i, spec.dims.segments, _physics(spec, times))
     # FK models in batches of one segment count, cycle speed and step (one grid, one chain)
     batches: dict = {}
     for i, spec in enumerate(models):
@@ -257,6 +257,17 @@ def _put_fk(out: dict, holds: list, i: int, w: int, m: fk.FKModel, duty: float) 
     of its foot's stance samples (any other)."""
     _put_rows(out, holds, i, w, m, fk.footholds(m) if duty == 0.5 else
               physics.stance_footholds(m.stance, m.feet))
+
+
+def _physics(spec: ModelSpec, times: np.ndarray) -> physics.PhysicsModel:
+    """A physics model run; one that MuJoCo could not integrate stops the run, naming the
+    setting most likely at fault (:mod:`.stability`)."""
+    try:
+        return physics.simulate_physics(spec, times)
+    except physics.Unstable as exc:
+        frame = float(times[1] - times[0]) if len(times) > 1 else spec.physics.timestep
+        fault = stability.most_at_fault(spec, frame)
+        raise exc.blamed(fault.key, fault.words) from None
 
 
 def _put_physics(out: dict, holds: list, i: int, w: int, m: physics.PhysicsModel) -> None:

@@ -35,6 +35,16 @@ import numpy as np
 GROUNDS = ("flat", "slope", "steps", "heightfield")
 #: how far behind the start line a height map begins unless its ``origin`` says otherwise, m
 MAP_BEHIND = 10.0
+#: the highest (and lowest) ground a height map may hold, metres: a kilometre of relief is
+#: far beyond any course a body walks, and float32 vertices (the renderer's) keep a
+#: millimetre there
+MAX_HEIGHT = 1000.0
+#: the steepest slope (rise over run) any ground may have, about 79 degrees: a step's riser
+#: may be steep (the default, 0.15 m over 0.1 m, is 2.25), but a steeper ground is a wall,
+#: and climbing one is nothing the controllers model (they walk; nothing holds a foot on)
+MAX_SLOPE = 5.0
+#: the steepest a quintic fade rises: 15/8 of a lattice cell's step per cell
+_FADE_SLOPE = 15.0 / 8.0
 
 
 @dataclass(frozen=True)
@@ -165,6 +175,29 @@ class Terrain:
         front = self.height(x + half * dx, y + half * dy)
         back = self.height(x - half * dx, y - half * dy)
         return 0.5 * (front + back), np.arctan2(front - back, length)
+
+    def steepest(self) -> float:
+        """The steepest slope of the ground (rise over run), or a bound on it: a slope's own,
+        a riser's (a smoothstep rises 1.5 times its mean), a map's (the largest gradient of a
+        cell, from its edges' differences) and, for noise, the bound of every octave's fade
+        at its steepest between lattice values 2 apart, in both directions at once."""
+        s = self.spec
+        if s.kind == "flat":
+            return 0.0
+        if s.kind == "slope":
+            return abs(math.tan(math.radians(s.angle_deg)))
+        if s.kind == "steps":
+            return 1.5 * abs(s.height) / s.riser
+        if self.grid is not None:
+            g = self.grid
+            along_x = np.abs(np.diff(g, axis=1)) / s.cell          # (R, C - 1)
+            along_y = np.abs(np.diff(g, axis=0)) / s.cell          # (R - 1, C)
+            cx = np.maximum(along_x[:-1], along_x[1:])
+            cy = np.maximum(along_y[:, :-1], along_y[:, 1:])
+            return float(np.hypot(cx, cy).max())
+        weight = sum(0.5**k for k in range(s.octaves))
+        return math.sqrt(2.0) * 2.0 * _FADE_SLOPE * s.octaves * s.amplitude / (
+            s.wavelength * weight)
 
     def relief(self) -> float:
         """A scale of the terrain's bumps, metres (for the ground mesh's resolution): the

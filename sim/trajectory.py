@@ -256,6 +256,9 @@ def _damage(arrays: dict) -> str | None:
     for name in ("walk", "undulation", "cycle_speed", "lane_x", *DIMENSION_KEYS):
         if not np.isfinite(arrays[name]).all():
             return f"{name} holds NaN or infinity"
+    if (arrays["cycle_speed"] <= 0).any():      # the gait's period is 2 / C
+        return (f"cycle_speed {arrays['cycle_speed'].tolist()} is not positive (a gait's "
+                "period is 2 / cycle_speed)")
     segments = arrays["segments"]
     if (segments < 1).any() or (segments > size["N"]).any() or \
             (segments != np.round(segments)).any():
