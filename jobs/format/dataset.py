@@ -15,7 +15,12 @@ import numpy as np
 
 from mukade.errors import MukadeError
 
+from .inputs import allowing
 from .job import Job, validate
+from .schema import ACTIVE_LIMITS
+from .spec import clip_job_name, clip_name
+
+__all__ = ["clip_job", "clip_name", "clip_settings"]
 
 #: a clip's heightfield, when it is rough: (lowest, highest) amplitude and wavelength, metres
 ROUGH_AMPLITUDE = (0.05, 0.15)
@@ -79,16 +84,15 @@ def clip_settings(job: Job, i: int) -> dict:
     return {"models": models, "look": look, "camera": camera, "ground": ground}
 
 
-def clip_name(i: int) -> str:
-    return f"clip_{i:04d}"
 
 
 def clip_job(job: Job, i: int) -> Job:
     """Clip ``i`` of a dataset job, as a job of its own (validated)."""
     raw = _clean(job.to_dict())
     raw.pop("dataset", None)
+    raw.pop("inputs", None)                  # (a clip draws its own ground)
     drawn = clip_settings(job, i)
-    raw["job"]["name"] = f"{job.name}-{clip_name(i)}"
+    raw["job"]["name"] = clip_job_name(job.name, i)
     raw["job"]["title"] = f"{job.info.title or job.name}, clip {i}"
     body = raw.pop("body")
     raw["models"] = [{"label": m["label"], "walk": m["walk"], "undulation": m["undulation"],
@@ -101,7 +105,12 @@ def clip_job(job: Job, i: int) -> Job:
     raw["annotations"]["enabled"] = True
     raw["render"]["labels"] = False
     raw["render"]["frames"] = True
-    clip, problems = validate(raw, source=job.source)
+    token = ACTIVE_LIMITS.set(dict(job.limits) or None)    # as the dataset job was read
+    try:
+        with allowing(job.allowed):
+            clip, problems = validate(raw, source=job.source)
+    finally:
+        ACTIVE_LIMITS.reset(token)
     if clip is None:
         raise MukadeError(f"clip {i} of dataset {job.name} is not a valid job: "
                           f"{'; '.join(str(p) for p in problems.items)}")

@@ -9,23 +9,34 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, replace
-from pathlib import PurePath
 from typing import Any
 
 from mukade.files import json_safe
+from mukade.sim import stability
 from mukade.sim.course import Course
 from mukade.sim.fk import swing_problem
 from mukade.sim.model import MATCH_IK, PYRAMID_FRICTION, FKSettings, IKSettings, ModelSpec
+from mukade.sim.terrain import MAX_SLOPE
 from mukade.sim.world import World
 
-from .heights import height_map
-from .schema import Problems, join, keys_of, read_section, setting_text, show, unknown_keys
+from . import work
+from .heights import heights_of, read_heights
+from .inputs import ALLOWED, InputFile
+from .schema import (
+    Problems,
+    active_limits,
+    join,
+    keys_of,
+    read_section,
+    setting_text,
+    show,
+    unknown_keys,
+)
 from .spec import (
-    BYTES_PER_SEGMENT_SAMPLE,
     FK,
     IK,
+    NAME_LENGTH,
     SECTIONS,
-    SWEEP_CHUNK,
     Annotations,
     Body,
     CameraSettings,
@@ -44,6 +55,7 @@ from .spec import (
     Stills,
     Sweep,
     Video,
+    clip_job_name,
     current,
 )
 
@@ -80,6 +92,12 @@ class Job:
     sweep: Sweep | None = None
     source: str | None = None
     dataset: Dataset | None = None
+    #: the files it reads besides itself, known by their content (:mod:`.inputs`)
+    inputs: tuple[InputFile, ...] = ()
+    #: what it was read under, for the jobs made from it (a dataset's clips): the limits in
+    #: force and the inputs allowed elsewhere (``--limit``, ``--allow-input``)
+    limits: tuple[tuple[str, int], ...] = ()
+    allowed: tuple[str, ...] = ()
 
     @property
     def name(self) -> str:
@@ -107,10 +125,13 @@ class Job:
         ground = self.ground
         heights = None
         if ground.kind == "heightfield" and ground.file:
-            base = str(PurePath(self.source).parent) if self.source and \
-                not self.source.startswith("<") else ""
-            heights = height_map(ground.file, base, ground.scale)
+            found = next(i for i in self.inputs if i.key == "ground.file")
+            heights = heights_of(found, ground.scale, self.limit("map_pixels"))
         return World(self.path.spec(), ground.spec(), heights)
+
+    def limit(self, name: str) -> int:
+        """The limit ``name`` as the job was read under it (``--limit``)."""
+        return int(dict(self.limits).get(name, current(name)))
 
     @property
     def has_physics(self) -> bool:
@@ -142,6 +163,9 @@ class Job:
             out["sweep"] = asdict(self.sweep)
         if self.dataset is not None:
             out["dataset"] = asdict(self.dataset)
+        if self.inputs:          # by content: a frame's key changes with a file's bytes
+            out["inputs"] = {i.key: {"bytes": i.bytes, "sha256": i.sha256}
+                             for i in self.inputs}
         return json_safe(out)
 
 
@@ -172,10 +196,29 @@ def validate(raw: dict, source: str | None = None) -> tuple[Job | None, Problems
         models = _read_models(raw.get("models"), sections, problems)
     if problems:
         return None, problems
-    job = Job(models=models, sweep=sweep, source=source, dataset=dataset,
+    inputs = _read_inputs(sections["ground"], source, problems)
+    if problems:
+        return None, problems
+    job = Job(models=models, sweep=sweep, source=source, dataset=dataset, inputs=inputs,
+              limits=tuple(sorted(active_limits().items())), allowed=ALLOWED.get(),
               **{FIELDS.get(k, k): v for k, v in sections.items()})
     _cross_checks(job, problems)
     return (None if problems else job), problems
+
+
+def _read_inputs(ground: Ground, source: str | None, problems: Problems
+                 ) -> tuple[InputFile, ...]:
+    """The files the job reads (a height map), each found inside the job file's folder
+    (or where ``--allow-input`` allows), read and known by its SHA-256; a problem for each
+    that cannot be."""
+    if ground.kind != "heightfield" or not ground.file:
+        return ()
+    try:
+        _, found = read_heights(ground.file, source, ground.scale, current("map_pixels"))
+    except ValueError as exc:
+        problems.add("ground.file", str(exc))
+        return ()
+    return (found,)
 
 
 def _read_models(items, sections, problems: Problems) -> tuple[ModelEntry, ...]:
@@ -272,7 +315,7 @@ def _cross_checks(job: Job, problems: Problems) -> None:
         problems.add("job.duration", f"{job.info.duration:.10g} s at {fps} fps is "
                      f"{frames:.10g} frames; expected a whole number of frames (e.g. "
                      f"{' or '.join(f'{t:.10g}' for t in near)} s)")
-    _work_check(job, problems)
+    work.check(job, problems)
     for i, t in enumerate(job.stills.times):
         if t > job.info.duration:
             problems.add(f"stills.times[{i}]", f"{t:g} is after the end of the run; expected "
@@ -285,6 +328,14 @@ def _cross_checks(job: Job, problems: Problems) -> None:
                      'render.sampling = "uniform"')
     _model_checks(job, problems)
     _world_checks(job, problems)
+    if job.dataset is not None:
+        longest_name = clip_job_name(job.name, job.dataset.clips - 1)
+        if len(longest_name) > NAME_LENGTH:
+            problems.add("job.name", f"{job.name!r} is {len(job.name)} characters, and a "
+                         f"dataset's clips are named after it ({longest_name!r}, "
+                         f"{len(longest_name)}); expected at most "
+                         f"{NAME_LENGTH - len(longest_name) + len(job.name)} characters for a "
+                         "dataset job")
     if job.annotations.enabled or job.dataset is not None:
         longest = int(job.dataset.segments[1]) if job.dataset is not None else max(
             (m.body.segments for m in job.models), default=0)
@@ -327,6 +378,8 @@ def _world_checks(job: Job, problems: Problems) -> None:
             problems.add("path.waypoints", "two neighbouring points coincide (or the first is "
                          "the start, [0, 0]); expected distinct points")
             return
+    if path.kind == "waypoints" and work.course_samples(path.waypoints) > current("course"):
+        return                                   # (the work's check says so)
     if path.kind != "straight":
         span = max(m.body.dimensions().hip_offset + m.body.dimensions().leg_reach
                    for m in entries)
@@ -348,10 +401,20 @@ def _world_checks(job: Job, problems: Problems) -> None:
     if ground.kind == "heightfield" and ground.file:
         if ground.origin and len(ground.origin) != 2:
             problems.add("ground.origin", f"{len(ground.origin)} numbers; expected [x, y]")
-        try:
-            job.world()
-        except ValueError as exc:
-            problems.add("ground.file", f"{exc}")
+            return
+    steepest = job.world().terrain().steepest()
+    if steepest > MAX_SLOPE:
+        where = {"slope": "ground.angle_deg", "steps": "ground.riser"}.get(
+            ground.kind, "ground.file" if ground.file else "ground.amplitude")
+        how = {"steps": f"a step of {abs(ground.height):g} m over a riser of "
+               f"{ground.riser:g} m", "heightfield": (
+                   f"the map at {ground.cell:g} m a pixel, times {ground.scale:g}"
+                   if ground.file else f"noise of {ground.amplitude:g} m on a "
+                   f"{ground.wavelength:g} m lattice, {ground.octaves} octaves")}
+        problems.add(where, f"{how.get(ground.kind, 'the ground')} rises {steepest:.3g} m a "
+                     f"metre at its steepest; expected at most {MAX_SLOPE:g} (about "
+                     f"{math.degrees(math.atan(MAX_SLOPE)):.0f} degrees: a steeper ground is "
+                     "a wall, which the legs cannot climb)")
 
 
 def course_problem(job: Job, gait: Gait) -> str | None:
@@ -406,43 +469,25 @@ def _model_checks(job: Job, problems: Problems) -> None:
             problems.add(join(gait_at, why.split()[0]), why)      # the key it names first
         physics_at = "physics" if m.physics == job.physics else join(join("models", i),
                                                                       "physics")
-        why = physics_problem(m)
+        why = physics_problem(job, m)
         if why and physics_at not in reported:
             reported.add(physics_at)
-            problems.add(join(physics_at, "friction"), why)
+            problems.add(join(physics_at, why[0]), why[1])
     if job.sweep is not None:
         why = next((w for m in entries if (w := gait_problem(m.gait))), None)
         if why:
             problems.add("sweep.vary" if job.sweep.vary else f"gait.{why.split()[0]}", why)
-        why = next((w for m in entries if (w := physics_problem(m))), None)
+        why = next((w for m in _distinct_physics(entries) if (w := physics_problem(job, m))),
+                   None)
         if why:
-            problems.add("sweep.vary" if job.sweep.vary else "physics.friction", why)
+            problems.add("sweep.vary" if job.sweep.vary else f"physics.{why[0]}",
+                         f"physics.{why[0]} {why[1]}" if job.sweep.vary else why[1])
 
 
-def _gb(n: float) -> str:
-    return f"{n * BYTES_PER_SEGMENT_SAMPLE / 1e9:.1f} GB"
-
-
-def _work_check(job: Job, problems: Problems) -> None:
-    """The segment-samples simulated at once must stay within the ``work`` limit."""
-    samples = job.info.frames + 1
-    if job.dataset is not None:
-        models, segments = int(job.dataset.models[1]), int(job.dataset.segments[1])
-        what = f"{models} models (a dataset's largest clip)"
-    elif job.sweep is not None:
-        models = min(SWEEP_CHUNK, job.sweep.count)
-        segments = max(m.body.segments for m in job.sweep_models())
-        what = f"{models} models (a chunk of the sweep)"
-    else:
-        models = len(job.models)
-        segments = max(m.body.segments for m in job.models)
-        what = f"{models} models"
-    work = models * segments * samples
-    most = current("work")
-    if work > most:
-        problems.add("job", f"{what} x {segments} segments x {samples} samples is {work:,} "
-                     f"segment-samples (about {_gb(work)} of memory), over the limit; expected "
-                     f"at most {most:,} (about {_gb(most)}; raise with --limit work=N)")
+def _distinct_physics(entries: list[ModelEntry]) -> list[ModelEntry]:
+    """One of each different physics model among a sweep's (its mixes share their
+    settings: their bounds do not depend on the mix)."""
+    return list({(m.gait, m.body, m.physics): m for m in entries}.values())
 
 
 def leg_problem(gait: Gait, body: Body) -> str | None:
@@ -475,14 +520,24 @@ def gait_problem(gait: Gait) -> str | None:
     return None
 
 
-def physics_problem(model) -> str | None:
-    """Why a model's physics settings cannot run, or None: MuJoCo's pyramidal friction cone
-    fails above a friction of 3 (docs/method.md has the figures)."""
+def physics_problem(job: Job, model: ModelEntry) -> tuple[str, str] | None:
+    """Why a model's physics settings cannot run (the key within ``[physics]`` and the
+    words), or None: MuJoCo's pyramidal friction cone fails above a friction of 3
+    (docs/method.md has the figures), and its integrator needs gains, dampings and a step
+    that go together (:mod:`mukade.sim.stability`)."""
     p = model.physics
-    if model.gait.legs == "physics" and p.cone == "pyramidal" and p.friction > PYRAMID_FRICTION:
-        return (f"friction {p.friction:g} with the pyramidal cone, which holds the body up only "
-                f"to {PYRAMID_FRICTION:g} (at 5 the feet carry half its weight); expected at "
-                f'most {PYRAMID_FRICTION:g}, or physics.cone = "elliptic"')
+    if model.gait.legs != "physics":
+        return None
+    if p.cone == "pyramidal" and p.friction > PYRAMID_FRICTION:
+        return "friction", (f"friction {p.friction:g} with the pyramidal cone, which holds "
+                            "the body up "
+                            f"only to {PYRAMID_FRICTION:g} (at 5 the feet carry half its "
+                            f"weight); expected at most {PYRAMID_FRICTION:g}, or "
+                            'physics.cone = "elliptic"')
+    spec = job.model_specs([model])[0]
+    broken = stability.problems(spec, 1.0 / job.info.fps)
+    if broken:
+        return broken[0].key.removeprefix("physics."), broken[0].words
     return None
 
 

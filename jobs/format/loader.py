@@ -19,6 +19,7 @@ from typing import Any
 
 from mukade.errors import bad_input
 
+from .inputs import allowing
 from .job import Job, merged_stills, validate
 from .schema import ACTIVE_LIMITS, join, suggest
 from .spec import LIMITS
@@ -343,10 +344,13 @@ def _drop_late_stills(raw: dict, paths: Sequence[str], warn, source: str) -> Non
 
 
 def load_job(path: str | Path, overrides: Sequence[str] = (),
-             limits: dict[str, int] | None = None, stills: bool = True, warn=None) -> Job:
+             limits: dict[str, int] | None = None, stills: bool = True, warn=None,
+             allow_inputs: Sequence[str | Path] = ()) -> Job:
     """Read, override and validate a job file; a bad-input MukadeError lists every problem.
 
     limits : raised limits ({name: value}, see spec.LIMITS).
+    allow_inputs : files (or folders of them) outside the job file's folder that the job may
+    read (``--allow-input``; :mod:`.inputs`).
     stills : False for a command that makes no pictures: the job's ``[stills]`` is ignored.
     warn : called with each warning (a line that names the file; default: printed to
     standard error)."""
@@ -362,9 +366,10 @@ def load_job(path: str | Path, overrides: Sequence[str] = (),
         else:
             _drop_late_stills(raw, paths, warnings.append, str(path))
         try:
-            job, problems = validate(raw, source=str(path))
-            if _as_text(raw, problems, paths):
+            with allowing(allow_inputs):
                 job, problems = validate(raw, source=str(path))
+                if _as_text(raw, problems, paths):
+                    job, problems = validate(raw, source=str(path))
         except RecursionError:
             raise bad_input([f"{path}: a value nested too deeply; expected a job file (a few "
                              "levels deep)"]) from None

@@ -31,6 +31,11 @@ def limit(name: str, default: float) -> float:
     return (ACTIVE_LIMITS.get() or {}).get(name, default)
 
 
+def active_limits() -> dict:
+    """The limits in force while a job is read ({} outside :func:`.loader.load_job`)."""
+    return dict(ACTIVE_LIMITS.get() or {})
+
+
 @dataclass(frozen=True)
 class JobError:
     path: str

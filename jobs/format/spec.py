@@ -23,6 +23,7 @@ from mukade.sim.model import (
     FRICTIONS,
     LEG_CONTROLLERS,
     MATCH_IK,
+    MIN_FRICTION,
     WAVE_DIRECTIONS,
     Dimensions,
     FKSettings,
@@ -45,7 +46,9 @@ from .schema import (
     vary,
 )
 
-SAFE_NAME = r"[A-Za-z0-9][A-Za-z0-9._-]{0,63}"
+#: the longest job name (it names the output folder)
+NAME_LENGTH = 64
+SAFE_NAME = rf"[A-Za-z0-9][A-Za-z0-9._-]{{0,{NAME_LENGTH - 1}}}"
 SAFE_NAME_WORDS = ("a name of 1 to 64 letters, digits, '.', '_' or '-' that starts with a letter "
                    "or digit")
 LABEL = r"[A-Za-z0-9][A-Za-z0-9 ._+-]{0,15}"
@@ -55,15 +58,29 @@ COLOUR = r"#[0-9A-Fa-f]{6}"
 #: limits that keep a job from exhausting memory or disk; each can be raised explicitly
 #: (``--limit NAME=N`` on the command line)
 LIMITS = {"models": 24, "segments": 200, "frames": 100_000, "width": 7680, "height": 4320,
-          "sweep": 20_000, "work": 8_000_000, "job_bytes": 1_000_000}
+          "sweep": 20_000, "work": 8_000_000, "job_bytes": 1_000_000,
+          "map_pixels": 4_194_304, "physics": 200_000_000, "footfalls": 20_000_000_000,
+          "course": 2_000_000}
 LIMIT_DOCS = {"models": "models side by side in one job (and `[sweep] best`)",
               "segments": "segments of one model",
-              "frames": "frames of a run, `duration * fps`",
+              "frames": "frames of a run, `duration * fps` (a dataset: of all its clips)",
               "width": "image width in pixels", "height": "image height in pixels",
               "sweep": "combinations of one sweep",
               "work": "segment-samples simulated at once: models x segments x samples (a "
-              "sweep: the models of one chunk); the simulation needs up to about 1 kB each",
-              "job_bytes": "size of a job file (or of standard input) in bytes"}
+              "sweep: the models of one chunk; a dataset: its largest clip; robustness: a "
+              "trial); the simulation needs up to about 1 kB each",
+              "physics": "physics steps x segments of every physics model a command runs "
+              "(a sweep's, a dataset's clips, robustness' trials): some 12 to 30 us each "
+              "here, so the default is about an hour of one core",
+              "footfalls": "footfall pairs compared for the metrics (each follower's "
+              "footfalls against those of the segment in front, foot by foot), over every "
+              "model a command simulates: some 5 ns each here",
+              "course": "samples of a waypoint course's tables: 60 a metre of course, some "
+              "200 bytes each",
+              "job_bytes": "size of a job file (or of standard input) in bytes",
+              "map_pixels": "pixels of a height map (`ground.file`; 2048 x 2048 by default), "
+              "checked from its header before any is decoded; a pixel takes some 24 bytes "
+              "while it is read, and 8 in the trajectory"}
 #: peak memory of the simulation per segment-sample (IK legs with their metrics, measured:
 #: 820 bytes; FK legs 345)
 BYTES_PER_SEGMENT_SAMPLE = 1000
@@ -209,8 +226,11 @@ _P = PhysicsSettings()
 
 @dataclass(frozen=True)
 class Physics:
-    friction: float = num(_P.friction, lo=0, hi=10, lo_open=True,
-                          doc="`physics` legs: Coulomb friction coefficient mu of feet on ground")
+    friction: float = num(_P.friction, lo=MIN_FRICTION, hi=10,
+                          doc="`physics` legs: Coulomb friction coefficient mu of feet on "
+                          "ground (the slipperiest real pairs, wet ice or PTFE, have 0.01 to "
+                          "0.05; below 1e-4 MuJoCo's pyramidal cone degenerates and the body "
+                          "collapses, measured)")
     timestep: float = num(_P.timestep, lo=1e-5, hi=0.01, unit="s",
                           doc="`physics` legs: the longest physics step (the step is a whole "
                           "fraction of a frame)")
@@ -543,6 +563,16 @@ class Dataset:
                                         doc="the camera's distance (`camera.distance`)")
     rough: float = num(0.0, lo=0, hi=1, doc="the share of clips on a rough heightfield "
                        "(seeded value noise, 5 to 15 cm high)")
+
+
+def clip_name(i: int) -> str:
+    """The folder of a dataset's clip ``i`` in ``clips/``."""
+    return f"clip_{i:04d}"
+
+
+def clip_job_name(name: str, i: int) -> str:
+    """The job name of clip ``i`` of the dataset job ``name`` (its manifest's)."""
+    return f"{name}-{clip_name(i)}"
 
 
 #: the tables of a job file, in the order of the docs

@@ -188,7 +188,7 @@ def trials(job: Job) -> tuple[list[tuple[Setting, object, Job]], list[str]]:
             other = changed(job, setting, value)
             why = next((w for m in other.models
                         if (w := leg_problem(m.gait, m.body) or gait_problem(m.gait)
-                            or physics_problem(m) or course_problem(other, m.gait))), None)
+                            or _physics_words(other, m) or course_problem(other, m.gait))), None)
             if why:
                 skipped.append(f"{setting.path} = {_words(value)}: {why}")
                 continue
@@ -199,6 +199,11 @@ def trials(job: Job) -> tuple[list[tuple[Setting, object, Job]], list[str]]:
                 continue
             out.append((setting, value, other))
     return out, skipped
+
+
+def _physics_words(job: Job, model) -> str | None:
+    why = physics_problem(job, model)
+    return None if why is None else f"physics.{why[0]} {why[1]}"
 
 
 def legs_of(job: Job) -> str:

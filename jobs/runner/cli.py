@@ -37,7 +37,8 @@ def cmd_validate(args) -> int:
     for text in args.files:
         try:
             job = load_job(resolve_job_path(text), args.set or [],
-                           parse_limits(args.limit or []), warn=args.console.warn)
+                           parse_limits(args.limit or []), warn=args.console.warn,
+                           allow_inputs=args.allow_input or [])
         except MukadeError as exc:
             report(exc)
             status = max(status, exc.status)
@@ -96,7 +97,7 @@ def _execute(args, pictures: bool) -> int:
     overrides = _overrides(args)
     console = args.console
     job = load_job(resolve_job_path(args.file), overrides, parse_limits(args.limit or []),
-                   stills=pictures, warn=console.warn)
+                   stills=pictures, warn=console.warn, allow_inputs=args.allow_input or [])
     if pictures:
         backend.choose_soon(job.render.variant)     # the renderer's probe, while it simulates
     out_dir = Path(args.out) if args.out else default_output(job)
@@ -156,7 +157,7 @@ def cmd_run(args) -> int:
 def cmd_robustness(args) -> int:
     overrides = list(args.set or [])
     job = load_job(resolve_job_path(args.file), overrides, parse_limits(args.limit or []),
-                   stills=False, warn=args.console.warn)
+                   stills=False, warn=args.console.warn, allow_inputs=args.allow_input or [])
     if job.sweep is not None:
         raise bad_input(f"{args.file}: a sweep; expected a job of models side by side, whose "
                         "ordering robustness recomputes")
@@ -362,6 +363,10 @@ def _overrides_arguments(p) -> None:
     p.add_argument("--limit", action="append", metavar="NAME=N",
                    help=f"raise a safety limit ({', '.join(LIMITS)}), e.g. "
                    "--limit frames=500000 (repeatable)")
+    p.add_argument("--allow-input", action="append", metavar="PATH",
+                   help="let the job read this file (or the files in this folder) although "
+                   "it lies outside the job file's folder, e.g. a height map of "
+                   "ground.file elsewhere (refused otherwise; repeatable)")
 
 
 def _out_anyway_argument(p) -> None:

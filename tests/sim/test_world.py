@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from mukade.analysis.metrics import course_offset, run_metrics
-from mukade.jobs.format.heights import height_map
+from mukade.jobs.format.heights import read_heights
 from mukade.sim.course import Course, PathSpec
 from mukade.sim.model import GaitSettings, ModelSpec
 from mukade.sim.simulate import sample_times, simulate
@@ -239,7 +239,8 @@ def test_a_height_map_reads_back_its_heights(tmp_path):
     out.write_image(values[..., None])
     out.close()
     spec = GroundSpec("heightfield", file="map.png", cell=0.5, scale=2.0, origin=(-5.0, -3.0))
-    t = Terrain(spec, height_map("map.png", str(tmp_path), 2.0))
+    job = str(tmp_path / "job.toml")                  # (the maps are named from its folder)
+    t = Terrain(spec, read_heights("map.png", job, 2.0, 10**6)[0])
     # pixel (row r from the top, column c) lies at x = -5 + 0.5 c, y = -3 + 0.5 (rows - 1 - r)
     r, c = 10, 17
     expected = 2.0 * round(float(values[r, c]) * 65535) / 65535
@@ -251,7 +252,7 @@ def test_a_height_map_reads_back_its_heights(tmp_path):
         o.open(str(out8), oiio.ImageSpec(4, 4, 1, oiio.UINT8))
         o.write_image(np.zeros((4, 4), np.float32))
         o.close()
-        height_map("eight.png", str(tmp_path), 1.0)
+        read_heights("eight.png", job, 1.0, 10**6)
     with pytest.raises(ValueError, match="no heights"):
         Terrain(spec)
 
