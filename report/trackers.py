@@ -47,6 +47,23 @@ def plans(records: list[dict]) -> list[int]:
     return out
 
 
+def annotated(model: dict) -> bool:
+    """Whether a model's record on a frame makes an annotation (it is seen on the frame, or
+    some keypoint of it falls on the picture)."""
+    return model["area"] != 0 or bool(np.any(np.asarray(model["visibility"])))
+
+
+def counts(records: list[dict]) -> dict[str, int]:
+    """What a run's ground truth holds, as its COCO file does: images (frames), annotations
+    (a model on a frame) and keypoints by COCO's flag (seen 2, hidden 1, off the picture 0)."""
+    flags = np.concatenate([np.asarray(m["visibility"], dtype=np.int64) for rec in records
+                            for m in rec["models"] if annotated(m)] or [np.zeros(0, np.int64)])
+    return {"images": len(records),
+            "annotations": sum(annotated(m) for rec in records for m in rec["models"]),
+            "seen": int(np.count_nonzero(flags == 2)), "hidden": int(np.count_nonzero(flags == 1)),
+            "outside": int(np.count_nonzero(flags == 0))}
+
+
 def coco(records: list[dict], title: str) -> dict:
     """The run as a COCO keypoints dataset: an image per frame, an annotation per model seen
     on it (keypoints [x, y, v], box, area, RLE mask), a category per body plan."""
@@ -62,9 +79,9 @@ def coco(records: list[dict], title: str) -> dict:
                        "width": rec["width"], "height": rec["height"], "frame": rec["frame"],
                        "time_s": rec["time_s"]})
         for model in rec["models"]:
-            v = np.asarray(model["visibility"])
-            if model["area"] == 0 and not np.any(v):
+            if not annotated(model):
                 continue
+            v = np.asarray(model["visibility"])
             xy = np.array(model["pixels"], dtype=np.float64)
             flat = np.column_stack([np.where(v[:, None] > 0, xy, 0.0), v]).ravel()
             annotations.append({

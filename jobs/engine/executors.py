@@ -244,9 +244,29 @@ def _setup_file(worker_type, setup) -> Iterator[_Setup]:
         yield _Setup(f.fileno())
 
 
+#: what multiprocessing's resource tracker says when the run it serves was killed (kill -9)
+#: and it frees the pool's semaphores in its place: the cleaning is right, the words are not
+#: the user's to act on
+TRACKER_WARNING = "ignore:resource_tracker:UserWarning"
+
+
+def _quiet_tracker() -> None:
+    """Start multiprocessing's resource tracker (once a process) with its warning of leaked
+    semaphores turned off: it outlives a killed run, cleans up after it and would print a
+    raw ``UserWarning`` where the run's own words were."""
+    from multiprocessing import resource_tracker
+    saved = list(sys.warnoptions)
+    sys.warnoptions.append(TRACKER_WARNING)    # the tracker's command line is made from them
+    try:
+        resource_tracker.ensure_running()
+    finally:
+        sys.warnoptions[:] = saved
+
+
 def _new_pool(setup_file: _Setup, workers: int) -> ProcessPoolExecutor:
     for var, value in ONE_THREAD.items():     # read by numpy when a spawned worker loads it
         os.environ.setdefault(var, value)
+    _quiet_tracker()
     return ProcessPoolExecutor(max_workers=max(1, workers),
                                mp_context=multiprocessing.get_context("spawn"),
                                initializer=_init_worker, initargs=(setup_file, os.getpid()))

@@ -83,7 +83,7 @@ def to_json(value: Any) -> bytes:
 
 #: the folders a run writes into; none of them may be a link that leads out of the run's folder
 SUBFOLDERS = ("frames", "stills", "raw", "meshes", "plots", "best", "annotations", "masks",
-              "depth", "dlc", STATE_DIR)
+              "depth", "dlc", "physics", "clips", STATE_DIR)
 #: the record of what mukade wrote in a run's folder (in its state folder), one JSON line a
 #: file, ``{"path", "bytes", "sha256"}``, appended before the file gets its name; each worker
 #: process appends to a record of its own (``files-HOST-PID.jsonl``: one writer a file, also
@@ -290,6 +290,75 @@ def earlier_manifest(path: Path) -> list[tuple[str, int, str]] | None:
     return listed
 
 
+def _intact(root: Path, rel: str, size: int, digest: str) -> bool:
+    """Is ``root/rel`` a plain file of ``size`` bytes and hash ``digest``, reached through
+    no link (its path in the folder is its real path)?"""
+    path = root / rel
+    try:
+        info = os.lstat(path)
+        if not stat.S_ISREG(info.st_mode) or info.st_size != size:
+            return False
+        if os.path.realpath(path) != os.path.join(os.path.realpath(root), rel):
+            return False
+        return files.sha256_file(path) == digest
+    except OSError:
+        return False
+
+
+def listed(written: list[dict]) -> list[tuple[str, int, str]]:
+    """(path, size, SHA-256) of every file that a run's manifest entries list (a group's
+    files each)."""
+    return [(e["path"], e["bytes"], e["sha256"]) for entry in written
+            for e in entry.get("contents", [entry]) if "sha256" in e]
+
+
+def nested_folder(root: Path, rel: str) -> Path:
+    """The folder ``rel`` of a run's folder ``root`` where a run of its own lives (a
+    dataset's clip): refused (one line) if it is a link or not a folder, for a run that
+    mukade makes there may write through neither."""
+    folder = Path(root) / rel
+    if os.path.islink(folder) or (os.path.lexists(folder) and not folder.is_dir()):
+        what = (f"a link to {os.readlink(folder)}" if os.path.islink(folder) else
+                "not a folder")
+        raise MukadeError(f"{folder} is {what}; expected a folder that mukade makes for a "
+                          "run of its own (remove it, and run the same command again to "
+                          "make it)")
+    return folder
+
+
+def finished_run(root: Path, job: Any, expected=()) -> list[tuple[str, int, str]] | None:
+    """The files (path, size, SHA-256) of the run that finished in ``root`` if its manifest
+    says it ran ``job`` (the resolved job, as a manifest holds it), lists each of
+    ``expected`` and every file it lists is there as it says (a plain file of that size and
+    hash, reached through no link), and the folder itself is no link; else None. Every field
+    is checked: a damaged manifest is not a finished run."""
+    if os.path.islink(root) or not os.path.isdir(root):
+        return None
+    try:
+        manifest = json.loads(read_state(Path(root) / "manifest.json", limit=64 << 20))
+    except (ValueError, MukadeError):
+        return None
+    outputs = manifest.get("outputs") if isinstance(manifest, dict) else None
+    if not isinstance(outputs, list) or manifest.get("job") != job or not outputs:
+        return None
+    listed = []
+    for entry in outputs:
+        inner = entry.get("contents") if isinstance(entry, dict) and "contents" in entry \
+            else [entry]
+        if not isinstance(inner, list):
+            return None
+        for e in inner:
+            got = _entry(e)
+            if got is None:
+                return None
+            listed.append(got)
+    if not set(expected) <= {p for p, _, _ in listed}:
+        return None
+    if not all(_intact(Path(root), *e) for e in listed):
+        return None
+    return listed
+
+
 def foreign_message(root: Path, paths: list[str]) -> str:
     shown = ", ".join(paths[:4]) + (f" and {len(paths) - 4} more" if len(paths) > 4 else "")
     it = "it" if len(paths) == 1 else "them"
@@ -318,6 +387,9 @@ class OutputDir:
         self.records = Records(self.root)
         self.folders = files.HeldFolders(self.root)
         self.was_run_folder = False            # its state folder was there before this run
+        #: every file of the folder that this run wrote (itself or through its workers,
+        #: :meth:`wrote`): each must be in the manifest (:meth:`finish_run`)
+        self.fresh: set[str] = set()
         self._lock = None
         self._identity = None
         self._records = threading.Lock()      # the plots are written from a thread of their own
@@ -434,7 +506,14 @@ class OutputDir:
         temporaries' folder checked (see :func:`mukade.files.finish`)."""
         self.folder(Path(name).parent.as_posix())
         self.folders.check(f"{STATE_DIR}/{TMP_DIR}")
+        self.wrote([name])
         return self.records.recorder(name), self.folders.place
+
+    def wrote(self, names) -> None:
+        """Note files of the run's folder that this run writes (its workers' too): each is
+        one the manifest must list (its state folder's files aside)."""
+        with self._records:
+            self.fresh.update(r for name in names if (r := _relative(name)) is not None)
 
     def release(self) -> None:
         if self._lock is not None:
@@ -502,6 +581,11 @@ class OutputDir:
         for entry in self.written:
             made.add(entry["path"])
             made.update(e["path"] for e in entry.get("contents", ()))
+        unlisted = sorted(self.fresh - made)
+        if unlisted:                # mukade's own mistake: the next run would remove them
+            raise RuntimeError(f"the run wrote {len(unlisted)} file(s) that its manifest does "
+                               f"not list ({', '.join(unlisted[:3])}); they would be taken "
+                               "for an earlier run's")
         had_best = any(r.startswith("best/") for r in self.records.slots)
         removed, left = [], []
         for rel in sorted(set(self.records.slots) - made):

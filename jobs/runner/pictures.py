@@ -49,13 +49,24 @@ from mukade.sim.trajectory import Trajectory
 THUMB_WIDTH = 240
 #: frames per chunk of work handed to a worker
 FRAMES_PER_CHUNK = 12
-#: the job's settings that do not change a frame's pixels
-NOT_PIXELS = {"job": ("name", "title"), "render": ("frames", "keep_exr"),
+#: the job's settings that do not change a frame's pixels (a height map's name: its content
+#: is in the job's ``inputs``)
+NOT_PIXELS = {"job": ("name", "title"), "render": ("frames", "keep_exr"), "ground": ("file",),
               "stills": None, "video": None, "plots": None, "export": None,
               "annotations": None}
 #: the packages whose source decides a frame's pixels, and the libraries that do
 PIXEL_PACKAGES = ("mukade.sim", "mukade.scene", "mukade.render", "mukade.jobs.format")
 PIXEL_LIBRARIES = ("mitsuba", "drjit", "numpy", "OpenImageIO", "trimesh")
+
+
+#: the folders of the files the workers make frame by frame, as the manifest groups them:
+#: (folder, the files' names start, what they are); a frame's other files are stills
+FRAME_GROUPS = (("frames/", "frames/", "display frames, frame_NNNNN.png"),
+                ("raw/", "raw/", "linear renders, frame_NNNNN.exr"),
+                ("annotations/", "annotations/frame_", "ground truth of each frame, "
+                 "frame_NNNNN.json (the trackers' files are listed on their own)"),
+                ("masks/", "masks/", "part and instance IDs of each frame (16-bit PNG)"),
+                ("depth/", "depth/", "depth of each frame (metres along the view, EXR)"))
 
 
 def frame_name(f: int, ext: str = "png") -> str:
@@ -441,6 +452,7 @@ class _Pictures:
         for key, dt in stage.items():
             self.timings[key] += dt
         self.out.check_alive()
+        self.out.wrote(written)
         self.ledger.record(f, written)
         self.made.update(written)
         self.finished += 1
@@ -460,11 +472,10 @@ class _Pictures:
 
     def finish(self) -> PictureResult:
         job, out, made = self.job, self.out, self.made
-        for folder, what, on in (("frames/", "display frames, frame_NNNNN.png", job.render.frames),
-                                 ("raw/", "linear renders, frame_NNNNN.exr", job.render.keep_exr)):
-            if on:
-                out.record_group(folder, what,
-                                 {k: v for k, v in made.items() if k.startswith(folder)})
+        for folder, start, what in FRAME_GROUPS:
+            contents = {k: v for k, v in made.items() if k.startswith(start)}
+            if contents:
+                out.record_group(folder, what, contents)
         result = PictureResult(variant=self.variant, width=self.width, height=self.height,
                                spp=self.spp, rendered=len(self.todo), sampling=self.sampling,
                                timings=dict(self.timings), resumed=len(self.done),

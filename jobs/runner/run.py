@@ -17,11 +17,12 @@ from mukade.jobs.engine import console, executors
 from mukade.jobs.engine.beside import Beside
 from mukade.jobs.engine.executors import RunOptions
 from mukade.jobs.engine.ledger import FrameLedger
-from mukade.jobs.engine.outputs import OutputDir
+from mukade.jobs.engine.outputs import OutputDir, listed
 from mukade.jobs.engine.provenance import git_commit, package_versions, source_key
 from mukade.jobs.format.job import Job
 from mukade.jobs.format.schema import setting_text
-from mukade.jobs.format.variations import fk_leg_words
+from mukade.jobs.format.variations import fk_leg_words, trials
+from mukade.jobs.format.work import check_trials
 from mukade.report.biology import biology_markdown
 from mukade.report.tables import distances_csv, distances_markdown
 from mukade.sim.simulate import sample_times, simulate
@@ -84,6 +85,8 @@ def execute(job: Job, out_dir: Path, *, command: list[str] | None = None,
     # Ray is joined before any file is opened, by a run that has work for it (frames or a
     # sweep; one simulation runs here)
     uses_executor = pictures or job.sweep is not None or robustness
+    if robustness:                       # its trials within the limits, before any is made
+        check_trials(job, trials(job)[0])
     with executors.session(options if uses_executor else RunOptions()):
         out = OutputDir(out_dir, confine=confine, allow_foreign=allow_foreign)
         try:
@@ -100,7 +103,7 @@ def execute(job: Job, out_dir: Path, *, command: list[str] | None = None,
                 return run.sweep(pictures)
             if job.dataset is not None:
                 from .dataset import make_dataset
-                timings, data = make_dataset(run, pictures, execute)
+                timings, data = make_dataset(run, pictures, execute, planned_outputs)
                 return RunResult(out=out, trajectory=None, metrics=None, timings=timings,
                                  dataset=data)
             return run.models(pictures)
@@ -259,11 +262,7 @@ class _Run:
                           command=self.command, overrides=self.overrides, pictures=True,
                           log=self.log, options=self.options, confine=out.root)
             result.pictures = sub.pictures
-            contents = {}
-            for entry in sub.out.written:
-                for e in entry.get("contents", [entry]):
-                    if "sha256" in e:
-                        contents[f"best/{e['path']}"] = (e["bytes"], e["sha256"])
+            contents = {f"best/{p}": (n, h) for p, n, h in listed(sub.out.written)}
             out.record_group("best/", "the fastest mixes, rendered (a run of its own)",
                              contents)
         self.manifest(timings, sweep=summary)

@@ -237,7 +237,8 @@ def test_a_dataset_is_the_same_for_the_same_seed_and_resumes(module_job, tmp_pat
     for out in (first, second):
         assert main(["run", str(job), "--out", str(out), "--variant", llvm_variant, "-q"]) == 0
     card = json.loads((first / "dataset.json").read_text())
-    assert card["clips"] == 2 and card["kept"] == 0
+    assert card["clips"] == 2 and "kept" not in card
+    assert json.loads((first / "manifest.json").read_text())["dataset"]["kept"] == 0
     clips = sorted(p.name for p in (first / "clips").iterdir())
     assert clips == ["clip_0000", "clip_0001"]
     models = 0
@@ -257,7 +258,8 @@ def test_a_dataset_is_the_same_for_the_same_seed_and_resumes(module_job, tmp_pat
     import shutil
     shutil.rmtree(second / "clips" / "clip_0001")
     assert main(["run", str(job), "--out", str(second), "--variant", llvm_variant, "-q"]) == 0
-    assert json.loads((second / "dataset.json").read_text())["kept"] == 1
+    assert json.loads((second / "manifest.json").read_text())["dataset"]["kept"] == 1
+    assert (second / "dataset.json").read_bytes() == (first / "dataset.json").read_bytes()
     assert (second / "clips" / "clip_0001" / "annotations" / "coco.json").read_bytes() == \
         (first / "clips" / "clip_0001" / "annotations" / "coco.json").read_bytes()
 
