@@ -40,6 +40,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .follow import STATIONARY_LAG, ArcTable
+from .friction import dry_median_path, torque_balance
 from .gait import (
     LEFT,
     RIGHT,
@@ -51,7 +52,8 @@ from .gait import (
     strides,
 )
 from .lead import LeadPath
-from .model import MATCH_IK, Dimensions, FKSettings, ModelSpec
+from .model import MATCH_IK, FKSettings, ModelSpec
+from .posture import leg_pitch, posture, reach_and_height
 from .world import forward_vectors, lay_body
 
 #: dry friction's regularisation: a slip slower than this (in leg reach per radian of phase)
@@ -60,83 +62,7 @@ DRY_SMOOTHING = FKSettings().smoothing
 #: longest step of the velocity's integration, radians of the head's phase (the default of
 #: ``FKSettings.step``)
 MAX_STEP = FKSettings().step
-#: most Newton steps of the torque balance (each until its step is below 1e-10)
-BALANCE_ITERATIONS = 40
-#: most Newton steps of the dry-friction median (a set stops once a step is below its
-#: tolerance, 1e-6; three or four are the rule)
-MEDIAN_ITERATIONS = 30
-#: evaluations a Newton step may take: the full step, three halvings, a Weiszfeld step
-TRIALS_PER_STEP = 5
 TWO_PI = 2.0 * math.pi
-
-
-@dataclass(frozen=True)
-class Posture:
-    """The two pitch postures (L1, L2) of an FK leg, radians: ``stance`` puts the foot on the
-    ground at the leg's reach, ``lift`` ``swing_height`` above it at the same reach."""
-
-    stance: tuple[float, float]
-    lift: tuple[float, float]
-
-
-def _pitch(horizontal: float, down: float, femur: float, tibia: float) -> tuple[float, float]:
-    """(L1, L2) that put the tibia's end ``horizontal`` out from the coxa's end and ``down``
-    below the hip, knee up; ValueError if the bones cannot reach."""
-    reach2 = horizontal * horizontal + down * down
-    cos_knee = (reach2 - femur * femur - tibia * tibia) / (2.0 * femur * tibia)
-    if not -1.0 <= cos_knee <= 1.0:
-        raise ValueError(f"femur {femur:g} and tibia {tibia:g} cannot reach a point "
-                         f"{math.sqrt(reach2):.3f} m away")
-    l2 = -math.acos(cos_knee)
-    l1 = math.atan2(-down, horizontal) - math.atan2(tibia * math.sin(l2),
-                                                     femur + tibia * math.cos(l2))
-    return l1, l2
-
-
-def posture(dims: Dimensions, swing_height: float) -> Posture:
-    """The stance and lift postures of a model's legs (from its dimensions, once)."""
-    horizontal = dims.leg_reach - dims.coxa_length
-    return Posture(
-        stance=_pitch(horizontal, dims.body_height, dims.femur_length, dims.tibia_length),
-        lift=_pitch(horizontal, dims.body_height - swing_height, dims.femur_length,
-                    dims.tibia_length))
-
-
-def pitch_angles(progress: np.ndarray, swing: np.ndarray, pose: Posture) -> np.ndarray:
-    """(..., 2) L1, L2: the stance posture, or in swing (``swing`` True) the way to the lift
-    posture and back, ``sin^2(pi progress)`` of it."""
-    lift = np.where(swing, np.sin(np.pi * progress) ** 2, 0.0)
-    stance, up = np.asarray(pose.stance), np.asarray(pose.lift)
-    return stance + lift[..., None] * (up - stance)
-
-
-def reach_and_height(l1, l2, coxa, femur, tibia, height) -> tuple[np.ndarray, np.ndarray]:
-    """The foot's horizontal distance from the hip and its height above the ground, for pitch
-    angles ``l1``, ``l2`` and the bones' lengths and hip height (numbers or arrays that
-    broadcast)."""
-    return (coxa + femur * np.cos(l1) + tibia * np.cos(l1 + l2),
-            height + femur * np.sin(l1) + tibia * np.sin(l1 + l2))
-
-
-def foot_height(angles: np.ndarray, dims: Dimensions) -> np.ndarray:
-    """Height of the foot above the ground for pitch ``angles`` (..., 2)."""
-    return reach_and_height(angles[..., 0], angles[..., 1], dims.coxa_length, dims.femur_length,
-                            dims.tibia_length, dims.body_height)[1]
-
-
-def swing_problem(dims: Dimensions, swing_height: float) -> str | None:
-    """Why FK legs of these dimensions cannot stand and swing, or None if they can: the
-    postures must exist and a swinging foot must stay above the ground."""
-    try:
-        pose = posture(dims, swing_height)
-    except ValueError as exc:
-        return str(exc)
-    s = np.linspace(0.0, 1.0, 129)[1:-1]
-    low = float(foot_height(pitch_angles(s, np.ones_like(s, bool), pose), dims).min())
-    if low <= 0.0:
-        return (f"a swinging foot of FK legs must clear the ground, but its lowest point is "
-                f"{low:.3f} m (swing_height {swing_height:g})")
-    return None
 
 
 def yaw_angle(P: np.ndarray, alpha) -> np.ndarray:
@@ -193,6 +119,27 @@ def _running_sum(values: np.ndarray, out: np.ndarray) -> None:
         total = np.add(total, values[..., i, :], out=out[..., i + 1, :])
 
 
+def _foot_offset(P: np.ndarray, dP: np.ndarray, sign: np.ndarray, p: dict
+                 ) -> tuple[np.ndarray, ...]:
+    """The stance foot's offset from its hip in the segment frame (x right, y forward), ``lx``,
+    ``ly``, and its derivative per radian of phase, ``mx``, ``my``: the right foot's formula,
+    with that side's stride (the left legs' alpha, the right legs' times ``right_stride``)."""
+    alpha = p["alpha"]
+    if np.any(p["right_stride"] != 1.0):
+        alpha = np.where(sign > 0, alpha * p["right_stride"], alpha)
+    a = alpha * P
+    rest = 1.0 - np.abs(a)
+    inv = 1.0 / np.sqrt(rest * rest + a * a)
+    lx = p["hip"] + p["reach"] * rest * inv
+    ly = p["reach"] * a * inv
+    if p.get("d_alpha") is None:
+        k = p["reach"] * alpha * inv * inv * inv * dP
+    else:                          # a steered stride changes: d(alpha P) = alpha dP + P d(alpha)
+        d_alpha = np.where(sign > 0, p["d_alpha"][1], p["d_alpha"][0])
+        k = p["reach"] * inv * inv * inv * (alpha * dP + P * d_alpha)
+    return lx, ly, -a * k, rest * k
+
+
 def _wishes(own: np.ndarray, P: np.ndarray, dP: np.ndarray, p: dict, where: bool = False,
             sign: np.ndarray | None = None, body: tuple | None = None
             ) -> tuple[np.ndarray, ...]:
@@ -227,22 +174,7 @@ def _wishes(own: np.ndarray, P: np.ndarray, dP: np.ndarray, p: dict, where: bool
     if sign is None:
         k = np.floor((own + 0.5 * np.pi) / np.pi)
         sign = 4.0 * (0.5 * k - np.floor(0.5 * k)) - 1.0
-    # the stance foot's stride: the left legs' alpha, the right legs' times right_stride
-    alpha = p["alpha"]
-    if np.any(p["right_stride"] != 1.0):
-        alpha = np.where(sign > 0, alpha * p["right_stride"], alpha)
-    # the right foot's offset in the segment frame (x right, y forward) and its derivative
-    a = alpha * P
-    rest = 1.0 - np.abs(a)
-    inv = 1.0 / np.sqrt(rest * rest + a * a)
-    lx = p["hip"] + p["reach"] * rest * inv
-    ly = p["reach"] * a * inv
-    if p.get("d_alpha") is None:
-        k = p["reach"] * alpha * inv * inv * inv * dP
-    else:                          # a steered stride changes: d(alpha P) = alpha dP + P d(alpha)
-        d_alpha = np.where(sign > 0, p["d_alpha"][1], p["d_alpha"][0])
-        k = p["reach"] * inv * inv * inv * (alpha * dP + P * d_alpha)
-    mx, my = -a * k, rest * k
+    lx, ly, mx, my = _foot_offset(P, dP, sign, p)
     c, s = np.cos(phi), np.sin(phi)
     # d/dtheta of R(phi) l: R(phi) dl + R(phi + pi/2) l dphi
     ox = c * mx - s * my - (s * lx + c * ly) * d_phi
@@ -255,222 +187,6 @@ def _wishes(own: np.ndarray, P: np.ndarray, dP: np.ndarray, p: dict, where: bool
     _running_sum(np.cos(psi), cy)
     return wishes + (p["spacing"] * cx + sign * (c * lx - s * ly),
                      -p["spacing"] * cy + sign * (s * lx + c * ly))
-
-
-def torque_balance(wx: np.ndarray, wy: np.ndarray, fx: np.ndarray, fy: np.ndarray,
-                   smoothing, viscous: bool, tolerance: float = 1e-10,
-                   iterations: int = BALANCE_ITERATIONS,
-                   weights: np.ndarray | None = None) -> np.ndarray:
-    """(G, 3) the body's velocity (x, y) and yaw rate, per radian of phase, that the stance
-    feet's friction settles on, for G sets of n feet: ``wx``, ``wy`` (n, G) the velocity each
-    foot asks for (the one that keeps it still), ``fx``, ``fy`` (n, G) where the foot is,
-    relative to the point whose velocity is solved for.
-
-    Turning the body at yaw rate ``w`` moves a foot at ``r`` by ``w (-r_y, r_x)``, so foot i
-    slips at ``e_i = v + w J r_i - wish_i``. ``viscous``: the least-squares ``(v, w)``;
-    otherwise (dry, Coulomb) the one with the least total sliding, ``sum sqrt(|e_i|^2 + s^2)``
-    (``smoothing`` s, one number or one per set), by Newton's method from the least-squares
-    answer, each step halved (up to 8 times) until it lowers the sum, until a step is below
-    ``tolerance`` times the largest wish (or 1). A vanishing regularisation
-    of the yaw rate keeps a single foot (one segment) well posed: it does not turn the body.
-    ``weights`` (n, G): each foot's share (1 down, 0 in the air; None: every foot counts)."""
-    n = wx.shape[0]
-
-    def S(a):                                  # a sum over the feet that count
-        return a.sum(0) if weights is None else (a * weights).sum(0)
-    jx, jy = -fy, fx                                       # J r: where turning moves each foot
-    ridge = 1e-12 * max(1.0, float(np.max(fx * fx + fy * fy, initial=0.0))) * n
-
-    def solve(hvv, hvw, hww, hvv_xy, g):
-        h = np.empty(g.shape[:-1] + (3, 3))
-        h[..., 0, 0], h[..., 1, 1] = hvv[0], hvv[1]
-        h[..., 0, 1] = h[..., 1, 0] = hvv_xy
-        h[..., 0, 2] = h[..., 2, 0] = hvw[0]
-        h[..., 1, 2] = h[..., 2, 1] = hvw[1]
-        h[..., 2, 2] = hww + ridge
-        return np.linalg.solve(h, g[..., None])[..., 0]
-
-    # least squares: sum A_i^T A_i x = sum A_i^T wish_i, A_i = [I | J r_i]
-    g = np.stack([S(wx), S(wy), S(jx * wx + jy * wy)], axis=-1)
-    count = np.full(wx.shape[1], float(n)) if weights is None else S(np.ones_like(wx))
-    x = solve((count,) * 2, (S(jx), S(jy)),
-              S(jx * jx + jy * jy), np.zeros(wx.shape[1]), g)
-    if viscous:
-        return x
-    e2 = np.asarray(smoothing, dtype=np.float64) ** 2
-    tolerance = tolerance * max(1.0, float(np.abs(wx).max(initial=0.0)),
-                                float(np.abs(wy).max(initial=0.0)))
-
-    def total(v):
-        ex = v[:, 0] + v[:, 2] * jx - wx
-        ey = v[:, 1] + v[:, 2] * jy - wy
-        return ex, ey, np.sqrt(ex * ex + ey * ey + e2)
-
-    for _ in range(iterations):
-        ex, ey, r = total(x)
-        f = S(r)
-        inv = 1.0 / r
-        ux, uy = ex * inv, ey * inv
-        g = np.stack([S(ux), S(uy), S(jx * ux + jy * uy)], axis=-1)
-        kxx, kxy, kyy = (1.0 - ux * ux) * inv, -ux * uy * inv, (1.0 - uy * uy) * inv
-        kjx, kjy = kxx * jx + kxy * jy, kxy * jx + kyy * jy
-        step = solve((S(kxx), S(kyy)), (S(kjx), S(kjy)),
-                     S(jx * kjx + jy * kjy), S(kxy), g)
-        scale = np.ones(len(f))
-        trial = x - step
-        for _ in range(8):                     # halve the step where it does not lower the sum
-            worse = S(total(trial)[2]) > f
-            if not worse.any():
-                break
-            scale = np.where(worse, 0.5 * scale, scale)
-            trial = x - scale[:, None] * step
-        worse = S(total(trial)[2]) > f
-        x = np.where(worse[:, None], x, trial)
-        if float(np.abs(scale[:, None] * step).max(initial=0.0)) <= tolerance:
-            break
-    return x
-
-
-def dry_median(points: np.ndarray, smoothing, tolerance: float = 1e-6,
-               iterations: int = MEDIAN_ITERATIONS, start: np.ndarray | None = None
-               ) -> np.ndarray:
-    """(G, 2) the point minimising sum_i sqrt(|y - p_i|^2 + smoothing^2) for each of G sets of
-    ``points`` (G, n, 2); ``smoothing`` is one number or one per set (G,). The sum is smooth
-    and strictly convex, so its minimum is unique: Newton's method from the coordinate-wise
-    median (or from ``start``, (G, 2)), a step halved (up to three times) where it does not
-    lower the sum, and where even that fails a Weiszfeld step; each set until a Newton step is
-    below ``tolerance`` (Newton converges quadratically, so the point is then within about
-    ``tolerance**2`` of the minimum); a set gets ``iterations`` Newton steps' worth of trials
-    (``TRIALS_PER_STEP`` each)."""
-    px = np.ascontiguousarray(np.asarray(points, dtype=np.float64)[..., 0].T)
-    py = np.ascontiguousarray(np.asarray(points, dtype=np.float64)[..., 1].T)
-    x, y = (np.median(px, axis=0), np.median(py, axis=0)) if start is None else \
-        (start[:, 0].astype(np.float64), start[:, 1].astype(np.float64))
-    smooth2 = np.broadcast_to(np.asarray(smoothing, dtype=np.float64) ** 2, x.shape)
-    return np.stack(_median_xy(px, py, smooth2, x, y, tolerance, iterations), axis=-1)
-
-
-def _median_xy(px: np.ndarray, py: np.ndarray, smooth2: np.ndarray, x: np.ndarray,
-               y: np.ndarray, tolerance: float, iterations: int,
-               pw: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`dry_median` on the points' coordinates ``px``, ``py`` (n, G: the points of a
-    set down a column) from ``x``, ``y`` (G,), ``smooth2`` the squared smoothing (G,); returns
-    the minimum's x and y (G,).
-
-    Each evaluation gives the sum, its gradient and its Hessian at once, at a trial point: a
-    trial that lowers the sum is taken and the next Newton step planned from it; one that does
-    not is retried at half the step (three times), then from a Weiszfeld step, and a set whose
-    Weiszfeld step fails too stays where it is. Finished sets drop out of the arrays now and
-    then (compacting costs a copy, so not after every evaluation). ``pw`` (n, G): each
-    point's weight (None: one each)."""
-    x, y = x.copy(), y.copy()
-    rows = np.arange(len(x))                   # the working sets' indices into x, y
-    qx, qy, e2, qw = px, py, np.array(smooth2, dtype=np.float64), pw
-    tx, ty = x.copy(), y.copy()                # trial points
-    bx, by = x.copy(), y.copy()                # the best point so far and its sum
-    bf = np.full(len(x), np.inf)
-    sx, sy = np.zeros(len(x)), np.zeros(len(x))
-    scale = np.ones(len(x))                    # of the step tried; 0 for a Weiszfeld trial
-    live = np.ones(len(x), bool)
-    for _ in range(iterations * TRIALS_PER_STEP):
-        dx, dy = tx - qx, ty - qy
-        r = np.sqrt(dx * dx + dy * dy + e2)
-        f = r.sum(axis=0) if qw is None else (r * qw).sum(axis=0)
-        better = (f < bf) & live
-        if better.any():
-            inv = 1.0 / r
-            ux, uy = dx * inv, dy * inv
-            if qw is None:
-                gx, gy = ux.sum(axis=0), uy.sum(axis=0)
-                total_inv = inv.sum(axis=0)
-            else:                              # each point's terms times its weight
-                gx, gy = (ux * qw).sum(axis=0), (uy * qw).sum(axis=0)
-                inv = inv * qw
-                total_inv = inv.sum(axis=0)
-            # the Hessian: sum of (I - u u^T) / r, u the unit vector from each point
-            uxi = ux * inv
-            hxx = total_inv - np.einsum("ij,ij->j", uxi, ux)
-            hxy = -np.einsum("ij,ij->j", uxi, uy)
-            hyy = total_inv - np.einsum("ij,ij->j", uy * inv, uy)
-            det = hxx * hyy - hxy * hxy
-            nx, ny = (hyy * gx - hxy * gy) / det, (hxx * gy - hxy * gx) / det
-            bx, by, bf = np.where(better, tx, bx), np.where(better, ty, by), np.where(better, f, bf)
-            sx, sy = np.where(better, nx, sx), np.where(better, ny, sy)
-            scale = np.where(better, 1.0, scale)
-            small = better & (np.hypot(nx, ny) <= tolerance)
-            # converged: take the last step as it is
-            x[rows[small]], y[rows[small]] = bx[small] - nx[small], by[small] - ny[small]
-            live &= ~small
-        worse = live & ~better
-        failed = worse & (scale == 0.0)        # even the Weiszfeld step: stay at the best
-        x[rows[failed]], y[rows[failed]] = bx[failed], by[failed]
-        live &= ~failed
-        worse &= ~failed
-        scale = np.where(worse, 0.5 * scale, scale)
-        weiszfeld = np.flatnonzero(worse & (scale < 0.1))
-        scale[weiszfeld] = 0.0
-        tx = np.where(live, bx - scale * sx, tx)
-        ty = np.where(live, by - scale * sy, ty)
-        if len(weiszfeld):                     # Newton failed: a Weiszfeld step from the best
-            wqx, wqy = qx[:, weiszfeld], qy[:, weiszfeld]
-            w = 1.0 / np.sqrt((bx[weiszfeld] - wqx) ** 2 + (by[weiszfeld] - wqy) ** 2
-                              + e2[weiszfeld])
-            if qw is not None:
-                w = w * qw[:, weiszfeld]
-            tx[weiszfeld] = (w * wqx).sum(axis=0) / w.sum(axis=0)
-            ty[weiszfeld] = (w * wqy).sum(axis=0) / w.sum(axis=0)
-        n_live = int(np.count_nonzero(live))
-        if not n_live:
-            return x, y
-        if n_live < 0.75 * len(live):          # compact the working arrays
-            keep = np.flatnonzero(live)
-            rows, qx, qy, e2 = rows[keep], qx[:, keep], qy[:, keep], e2[keep]
-            qw = None if qw is None else qw[:, keep]
-            tx, ty, bx, by, bf = tx[keep], ty[keep], bx[keep], by[keep], bf[keep]
-            sx, sy, scale, live = sx[keep], sy[keep], scale[keep], live[keep]
-    x[rows[live]], y[rows[live]] = bx[live], by[live]     # out of evaluations: the best so far
-    return x, y
-
-
-def dry_median_path(wx: np.ndarray, wy: np.ndarray, smoothing: np.ndarray, levels: int = 2,
-                    weights: np.ndarray | None = None) -> np.ndarray:
-    """(S, G, 2) :func:`dry_median` along S sequences of G point sets each, the points' x and
-    y ``wx``, ``wy`` (S, n, G), sets that change smoothly from one to the next, ``smoothing``
-    (S,): every ``2**levels``-th set from the coordinate-wise median, then the sets between,
-    each level from the mean of its two solved neighbours, which needs a Newton step or two.
-    The answer is the same (to the tolerance); it is only cheaper. ``weights`` (S, n, G):
-    each point's weight (None: one each; a weighted set starts from its weighted mean)."""
-    S, n, G = wx.shape
-    out = np.empty((S, G, 2))
-    stride = 2 ** levels
-    first = np.unique(np.concatenate([np.arange(0, G, stride), [G - 1]]))
-
-    def solve(columns, start_x, start_y):
-        qx = wx[:, :, columns].transpose(1, 0, 2).reshape(n, -1)
-        qy = wy[:, :, columns].transpose(1, 0, 2).reshape(n, -1)
-        qw = None if weights is None else \
-            weights[:, :, columns].transpose(1, 0, 2).reshape(n, -1)
-        if start_x is None and qw is None:
-            start_x, start_y = np.median(qx, axis=0), np.median(qy, axis=0)
-        elif start_x is None:
-            start_x, start_y = ((qx * qw).sum(axis=0) / qw.sum(axis=0),
-                                (qy * qw).sum(axis=0) / qw.sum(axis=0))
-        e2 = np.repeat(np.asarray(smoothing, dtype=np.float64) ** 2, len(columns))
-        x, y = _median_xy(qx, qy, e2, start_x.reshape(-1), start_y.reshape(-1), 1e-6,
-                          MEDIAN_ITERATIONS, qw)
-        out[:, columns, 0], out[:, columns, 1] = x.reshape(S, -1), y.reshape(S, -1)
-
-    solve(first, None, None)
-    while stride > 1:
-        half = stride // 2
-        mid = np.arange(half, G - 1, stride)
-        mid = mid[(mid % stride) != 0]
-        if len(mid):
-            right = np.minimum(mid + half, G - 1)
-            guess = 0.5 * (out[:, mid - half] + out[:, right])
-            solve(mid, guess[..., 0], guess[..., 1])
-        stride = half
-    return out
 
 
 class Legs(NamedTuple):
@@ -750,17 +466,6 @@ def _legs_and_feet(theta, P, alpha, right_stride, p: dict, body: np.ndarray, c, 
                                      + horizontal * (sign * direction[axis]))
         feet[..., side, 2] = np.where(down, z_stance, z_swing)
     return angles, stance, feet
-
-
-def leg_pitch(horizontal, down, femur: float, tibia: float) -> tuple[np.ndarray, np.ndarray]:
-    """(L1, L2) arrays that put the tibia's end ``horizontal`` out from the coxa's end and
-    ``down`` below the hip, knee up (:func:`_pitch` for arrays); a point out of reach gets
-    the nearest pose (the leg straight, or folded)."""
-    reach2 = horizontal * horizontal + down * down
-    cos_knee = np.clip((reach2 - femur * femur - tibia * tibia) / (2.0 * femur * tibia), -1, 1)
-    l2 = -np.arccos(cos_knee)
-    l1 = np.arctan2(-down, horizontal) - np.arctan2(tibia * np.sin(l2), femur + tibia * np.cos(l2))
-    return l1, l2
 
 
 def lay_on_terrain(m: FKModel, spec: ModelSpec, terrain) -> FKModel:

@@ -35,11 +35,12 @@ import numpy as np
 
 from mukade.errors import MukadeError
 
-from .fk import duty_legs, posture, prescribed_legs, segment_lag
+from .fk import duty_legs, prescribed_legs, segment_lag
 from .follow import ArcTable
-from .gait import LEFT, RIGHT, strides
+from .gait import LEFT, RIGHT, body_phase_value, strides
 from .lead import LeadPath
 from .model import BODIES, ModelSpec, PhysicsSettings
+from .posture import posture
 from .steer import CHUNK, BodySteering
 
 __all__ = ["BODIES", "PhysicsSettings", "model_xml", "simulate_physics", "targets"]
@@ -182,40 +183,9 @@ def _start_pose(spec: ModelSpec, g: Geometry) -> tuple[float, np.ndarray]:
 def model_xml(spec: ModelSpec, settings: PhysicsSettings, field: Field | None = None) -> str:
     """The MJCF of one model standing at its lane's start, head first along +y, on flat
     ground or over a heightfield (``field``)."""
-    d, g, s = spec.dims, Geometry.of(spec), settings
-    height = _start_pose(spec, g)[0]
-    body_joint = ('class="body_driven"' if s.body == "driven" else 'class="body_passive"')
-
-    def pitch(i):
-        """Off flat ground the body bends up and down too: a passive pitch hinge."""
-        if spec.world.ground.flat:
-            return ""
-        return (f'\n      <joint name="s{i:02d}_pitch" axis="1 0 0" '
-                f'pos="0 {_f(0.5 * d.segment_spacing)} 0" class="body_pitch"/>')
-    parts = []
-    for i in range(d.segments):
-        legs = "".join(_leg(i, side, spec, g) for side in (LEFT, RIGHT))
-        head = (f'<body name="s00" pos="{_f(spec.lane_x)} 0 {_f(height)}">\n      <freejoint/>'
-                if i == 0 else
-                f'<body name="s{i:02d}" pos="0 {_f(-d.segment_spacing)} 0">\n'
-                f'      <joint name="s{i:02d}_yaw" axis="0 0 1" '
-                f'pos="0 {_f(0.5 * d.segment_spacing)} 0" {body_joint}/>{pitch(i)}')
-        parts.append(f"""
-    {head}
-      <geom fromto="{_f(-g.segment_half)} 0 0 {_f(g.segment_half)} 0 0"
-            size="{_f(g.segment_radius)}" class="segment"/>
-      <site name="s{i:02d}_centre"/>{legs}""")
-    bodies = "".join(parts) + "\n    </body>" * d.segments
-    actuators = []
-    for i in range(d.segments):
-        for side in SIDE_NAMES:
-            for joint in ("L0", "L1", "L2"):
-                actuators.append(f'<position joint="s{i:02d}_{side}_{joint}" class="leg"/>')
-    if s.body == "driven":
-        actuators += [f'<position joint="s{i:02d}_yaw" class="body_driven"/>'
-                      for i in range(1, d.segments)]
+    s = settings
     mu = _f(s.friction)
-    touch = "\n    ".join(f'<touch site="s{i:02d}_{side}_tip"/>' for i in range(d.segments)
+    touch = "\n    ".join(f'<touch site="s{i:02d}_{side}_tip"/>' for i in range(spec.dims.segments)
                           for side in SIDE_NAMES)
     ground = (field.geom(mu) if field is not None else
               f'<geom name="ground" type="plane" size="0 0 1" contype="1" conaffinity="2"\n'
@@ -224,7 +194,23 @@ def model_xml(spec: ModelSpec, settings: PhysicsSettings, field: Field | None = 
   <compiler angle="degree" autolimits="true"/>{field.asset() if field is not None else ""}
   <option timestep="{_f(s.timestep)}" gravity="0 0 {_f(-s.gravity)}" integrator="implicitfast"
           cone="{s.cone}"/>
-  <default>
+  {_defaults_xml(s, mu)}
+  <worldbody>
+    {ground}{_bodies_xml(spec, s)}
+  </worldbody>
+  <actuator>
+    {_actuators_xml(spec, s)}
+  </actuator>
+  <sensor>
+    {touch}
+  </sensor>
+</mujoco>
+"""
+
+
+def _defaults_xml(s: PhysicsSettings, mu: str) -> str:
+    """The MJCF's defaults: the geoms' density and contacts, the joints' damping and gains."""
+    return f"""<default>
     <geom density="{_f(s.density)}" contype="0" conaffinity="0"/>
     <default class="segment"><geom type="capsule" contype="2" conaffinity="1"/></default>
     <default class="bone"><geom type="capsule"/></default>
@@ -247,18 +233,46 @@ def model_xml(spec: ModelSpec, settings: PhysicsSettings, field: Field | None = 
       <joint type="hinge" stiffness="{_f(s.body_stiffness)}" damping="{_f(s.body_damping)}"
              armature="0.01"/>
     </default>
-  </default>
-  <worldbody>
-    {ground}{bodies}
-  </worldbody>
-  <actuator>
-    {chr(10).join('    ' + a for a in actuators).strip()}
-  </actuator>
-  <sensor>
-    {touch}
-  </sensor>
-</mujoco>
-"""
+  </default>"""
+
+
+def _bodies_xml(spec: ModelSpec, s: PhysicsSettings) -> str:
+    """The MJCF's chain of segments, each with its legs, the head's free joint first."""
+    d, g = spec.dims, Geometry.of(spec)
+    height = _start_pose(spec, g)[0]
+    body_joint = ('class="body_driven"' if s.body == "driven" else 'class="body_passive"')
+
+    def pitch(i):
+        """Off flat ground the body bends up and down too: a passive pitch hinge."""
+        if spec.world.ground.flat:
+            return ""
+        return (f'\n      <joint name="s{i:02d}_pitch" axis="1 0 0" '
+                f'pos="0 {_f(0.5 * d.segment_spacing)} 0" class="body_pitch"/>')
+    parts = []
+    for i in range(d.segments):
+        legs = "".join(_leg(i, side, spec, g) for side in (LEFT, RIGHT))
+        head = (f'<body name="s00" pos="{_f(spec.lane_x)} 0 {_f(height)}">\n      <freejoint/>'
+                if i == 0 else
+                f'<body name="s{i:02d}" pos="0 {_f(-d.segment_spacing)} 0">\n'
+                f'      <joint name="s{i:02d}_yaw" axis="0 0 1" '
+                f'pos="0 {_f(0.5 * d.segment_spacing)} 0" {body_joint}/>{pitch(i)}')
+        parts.append(f"""
+    {head}
+      <geom fromto="{_f(-g.segment_half)} 0 0 {_f(g.segment_half)} 0 0"
+            size="{_f(g.segment_radius)}" class="segment"/>
+      <site name="s{i:02d}_centre"/>{legs}""")
+    return "".join(parts) + "\n    </body>" * d.segments
+
+
+def _actuators_xml(spec: ModelSpec, s: PhysicsSettings) -> str:
+    """The MJCF's servos: every leg joint's, and the body's yaw where it is driven."""
+    actuators = [f'<position joint="s{i:02d}_{side}_{joint}" class="leg"/>'
+                 for i in range(spec.dims.segments) for side in SIDE_NAMES
+                 for joint in ("L0", "L1", "L2")]
+    if s.body == "driven":
+        actuators += [f'<position joint="s{i:02d}_yaw" class="body_driven"/>'
+                      for i in range(1, spec.dims.segments)]
+    return chr(10).join('    ' + a for a in actuators).strip()
 
 
 def run_xml(spec: ModelSpec, duration: float) -> str:
@@ -292,13 +306,14 @@ def targets(spec: ModelSpec, t: np.ndarray, steering: np.ndarray | None = None
     if steering is not None:
         left, right = strides(np.asarray(steering, dtype=np.float64)[:, None])
         alpha, right_stride = law.alpha * left, right / left
+    P = np.sin(theta)
     if spec.gait.duty_factor == 0.5:
-        angles = prescribed_legs(theta, np.sin(theta), alpha, right_stride,
+        angles = prescribed_legs(theta, P, alpha, right_stride,
                                  pose.stance, pose.lift).angles
     else:
         angles = duty_legs(theta, alpha, right_stride, pose.stance, pose.lift,
                            spec.gait.duty_factor)[0]
-    phi = law.phi1 * np.sin(theta + law.body_phase)
+    phi = law.phi1 * body_phase_value(theta, P, law.body_phase)         # eq. 3.5
     return angles, phi[:, 1:] - phi[:, :-1]
 
 
@@ -331,65 +346,12 @@ def simulate_physics(spec: ModelSpec, times: np.ndarray,
     """Run one model with physics legs and sample it at ``times`` (seconds, from 0, evenly
     spaced by a frame, as :func:`mukade.sim.simulate.sample_times` gives them); ``settings``
     default to the model's own (``spec.physics``)."""
-    mujoco = _mujoco()
     settings = spec.physics if settings is None else settings
     times = np.asarray(times, dtype=np.float64)
-    frame = float(times[1] - times[0]) if len(times) > 1 else settings.timestep
-    substeps = max(1, math.ceil(frame / settings.timestep - 1e-9))
-    field = None if spec.world.ground.flat else Field.of(spec, float(times[-1]))
-    xml = model_xml(spec, settings, field)           # run_xml's, with these settings
-    model = mujoco.MjModel.from_xml_string(xml)
-    model.opt.timestep = frame / substeps
-    data = mujoco.MjData(model)
-    n = spec.dims.segments
-    ids = _ids(mujoco, model, n)
-    steps = int(round(times[-1] / model.opt.timestep))
-    commands = _Commands(spec, settings, steps, model.opt.timestep)
-    # start in the gait's own pose at t = 0, the head at its height, and let it settle
-    data.qpos[ids["leg_q"]] = commands.legs[0].reshape(-1)
-    if n > 1:
-        data.qpos[ids["yaw_q"]] = commands.yaw[0]
-        if len(ids["pitch_q"]):
-            data.qpos[ids["pitch_q"]] = _start_pose(spec, Geometry.of(spec))[1]
-    mujoco.mj_forward(model, data)
+    run = _Run(spec, settings, times)
+    out, work = run.steps(times)
+    n, model = spec.dims.segments, run.model
     F = len(times)
-    out = {"body": np.empty((F, n, 3)), "forward": np.empty((F, n, 3)),
-           "feet": np.empty((F, n, 2, 3)), "angles": np.empty((F, n, 2, 3)),
-           "normal": np.zeros((F, n, 2)), "target": np.empty((F, n, 2, 3))}
-    at = np.rint(times / model.opt.timestep).astype(np.int64)
-    work = 0.0
-    driven = settings.body == "driven" and n > 1
-    # the feet's normal forces (touch sensors) averaged over the steps since the last sample:
-    # a touch-down's jolt lasts a step or two, which a sample at one instant would miss or
-    # catch at random
-    touch = np.array(data.sensordata[:2 * n])
-    count = 1
-    f = 0
-    watch = _Watch(mujoco, spec.label)
-    try:
-        for step in range(steps + 1):
-            if step < steps:                   # (the last step ends the run: no chunk)
-                commands.steer(step, data, ids)
-            row = commands.at(step)
-            while f < F and at[f] == step:
-                watch.check(data, step * model.opt.timestep)
-                _sample(model, data, ids, out, f)
-                out["normal"][f] = (touch / count).reshape(n, 2)
-                out["target"][f] = commands.legs[row]
-                touch[:], count = 0.0, 0
-                f += 1
-            if step == steps:
-                break
-            data.ctrl[:len(ids["leg_q"])] = commands.leg[row].reshape(-1)
-            if driven:
-                data.ctrl[len(ids["leg_q"]):] = commands.body[row]
-            mujoco.mj_step(model, data)
-            touch += data.sensordata[:2 * n]
-            count += 1
-            power = data.actuator_force * data.actuator_velocity
-            work += float(power[power > 0].sum()) * model.opt.timestep
-    finally:
-        watch.close()
     if F > 1:                      # the start ends no frame: it takes the first frame's mean
         out["normal"][0] = out["normal"][1]
     theta = spec.gait_law().theta(times)[:, None] - np.arange(n) * segment_lag(spec)
@@ -400,8 +362,77 @@ def simulate_physics(spec: ModelSpec, times: np.ndarray,
         body=out["body"], forward=out["forward"], phase=theta, stance=stance,
         feet=out["feet"], angles=out["angles"], normal_force=out["normal"], target=target,
         tracking_error=out["angles"] - target,
-        mass=float(np.sum(model.body_mass)), positive_work=work, xml=xml,
+        mass=float(np.sum(model.body_mass)), positive_work=work, xml=run.xml,
         lag=segment_lag(spec))
+
+
+class _Run:
+    """One model's MuJoCo run: the model built (at a step that divides a frame), started in
+    the gait's own pose at t = 0 with the head at its height, then stepped."""
+
+    def __init__(self, spec: ModelSpec, settings: PhysicsSettings, times: np.ndarray):
+        self.mujoco = mujoco = _mujoco()
+        self.spec, self.settings = spec, settings
+        frame = float(times[1] - times[0]) if len(times) > 1 else settings.timestep
+        substeps = max(1, math.ceil(frame / settings.timestep - 1e-9))
+        field = None if spec.world.ground.flat else Field.of(spec, float(times[-1]))
+        self.xml = model_xml(spec, settings, field)           # run_xml's, with these settings
+        self.model = model = mujoco.MjModel.from_xml_string(self.xml)
+        model.opt.timestep = frame / substeps
+        self.data = data = mujoco.MjData(model)
+        n = spec.dims.segments
+        self.ids = ids = _ids(mujoco, model, n)
+        self.n_steps = int(round(times[-1] / model.opt.timestep))
+        self.commands = _Commands(spec, settings, self.n_steps, model.opt.timestep)
+        data.qpos[ids["leg_q"]] = self.commands.legs[0].reshape(-1)
+        if n > 1:
+            data.qpos[ids["yaw_q"]] = self.commands.yaw[0]
+            if len(ids["pitch_q"]):
+                data.qpos[ids["pitch_q"]] = _start_pose(spec, Geometry.of(spec))[1]
+        mujoco.mj_forward(model, data)
+
+    def steps(self, times: np.ndarray) -> tuple[dict[str, np.ndarray], float]:
+        """Step to the end, sampling at ``times``: the sampled arrays, and the servos'
+        positive work (J). A foot's normal force (its touch sensor) is averaged over the steps
+        since the last sample: a touch-down's jolt lasts a step or two, which a sample at one
+        instant would miss or catch at random."""
+        mujoco, model, data, ids, commands = (self.mujoco, self.model, self.data, self.ids,
+                                              self.commands)
+        n, F, steps = self.spec.dims.segments, len(times), self.n_steps
+        out = {"body": np.empty((F, n, 3)), "forward": np.empty((F, n, 3)),
+               "feet": np.empty((F, n, 2, 3)), "angles": np.empty((F, n, 2, 3)),
+               "normal": np.zeros((F, n, 2)), "target": np.empty((F, n, 2, 3))}
+        at = np.rint(times / model.opt.timestep).astype(np.int64)
+        work = 0.0
+        driven = self.settings.body == "driven" and n > 1
+        touch = np.array(data.sensordata[:2 * n])
+        count, f = 1, 0
+        watch = _Watch(mujoco, self.spec.label)
+        try:
+            for step in range(steps + 1):
+                if step < steps:                   # (the last step ends the run: no chunk)
+                    commands.steer(step, data, ids)
+                row = commands.at(step)
+                while f < F and at[f] == step:
+                    watch.check(data, step * model.opt.timestep)
+                    _sample(model, data, ids, out, f)
+                    out["normal"][f] = (touch / count).reshape(n, 2)
+                    out["target"][f] = commands.legs[row]
+                    touch[:], count = 0.0, 0
+                    f += 1
+                if step == steps:
+                    break
+                data.ctrl[:len(ids["leg_q"])] = commands.leg[row].reshape(-1)
+                if driven:
+                    data.ctrl[len(ids["leg_q"]):] = commands.body[row]
+                mujoco.mj_step(model, data)
+                touch += data.sensordata[:2 * n]
+                count += 1
+                power = data.actuator_force * data.actuator_velocity
+                work += float(power[power > 0].sum()) * model.opt.timestep
+        finally:
+            watch.close()
+        return out, work
 
 
 #: MuJoCo's warnings that mean its state is no longer the model's (it resets it on the

@@ -38,6 +38,26 @@ def _column(values, dtype=np.float64) -> np.ndarray:
     return np.asarray(values, dtype=dtype)[:, None, None]
 
 
+def _foothold_tables(models: Sequence[ModelSpec], leads: list, tables: list,
+                     interval: np.ndarray, shift: np.ndarray) -> tuple[np.ndarray, list]:
+    """Every model's foothold table (K, 3), and each sample's stance interval as an index
+    into its model's table (M, F, N)."""
+    ids = np.empty(interval.shape, dtype=np.int64)
+    holds = []
+    for m, (spec, lead_m, table) in enumerate(zip(models, leads, tables)):
+        n = spec.dims.segments
+        k = interval[m, :, :n]
+        first = int(k.min())
+        h = lead_m.foothold(np.arange(first, int(k.max()) + 1))
+        ids[m, :, :n] = k - first
+        if not table.moving:
+            # nobody travels, so nobody inherits: each segment stands on footholds of its own
+            ids[m, :, :n] += len(h) * np.arange(n)
+            h = (h[None] + shift[m, :n, None, :]).reshape(-1, 2)
+        holds.append(np.concatenate([h, np.zeros((len(h), 1))], axis=-1))
+    return ids, holds
+
+
 def _kinematics(models: Sequence[ModelSpec], times: np.ndarray) -> dict[str, np.ndarray]:
     """Body poses, stance and foot targets of every model, (M, F, N, ...) arrays (N: the
     largest model's segments; the others padded), and each model's foothold table."""
@@ -78,19 +98,7 @@ def _kinematics(models: Sequence[ModelSpec], times: np.ndarray) -> dict[str, np.
     forward = np.zeros(body.shape)
     forward[..., 0], forward[..., 1] = -np.sin(pose.heading), np.cos(pose.heading)
 
-    ids = np.empty(pose.interval.shape, dtype=np.int64)
-    holds = []
-    for m, (spec, lead_m, table) in enumerate(zip(models, leads, tables)):
-        n = spec.dims.segments
-        k = pose.interval[m, :, :n]
-        first = int(k.min())
-        h = lead_m.foothold(np.arange(first, int(k.max()) + 1))
-        ids[m, :, :n] = k - first
-        if not table.moving:
-            # nobody travels, so nobody inherits: each segment stands on footholds of its own
-            ids[m, :, :n] += len(h) * np.arange(n)
-            h = (h[None] + shift[m, :n, None, :]).reshape(-1, 2)
-        holds.append(np.concatenate([h, np.zeros((len(h), 1))], axis=-1))
+    ids, holds = _foothold_tables(models, leads, tables, pose.interval, shift)
     foothold_id = np.where(stance, ids[..., None], -1)
 
     for m, spec in enumerate(models):                       # padded segments: no data

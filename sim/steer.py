@@ -35,7 +35,7 @@ import math
 
 import numpy as np
 
-from . import fk
+from . import fk, friction
 from .course import Course
 from .gait import strides
 
@@ -66,9 +66,9 @@ def _rates(one: dict, along: np.ndarray, theta: np.ndarray, delta: np.ndarray,
     q["d_alpha"] = (one["alpha"] * d_left[None, None, :], one["alpha"] * d_right[None, None, :])
     if duty != 0.5:                  # each foot on its own, weighed by whether it is down
         w, down = fk._duty_wishes(theta[None, None, :] - along, q, duty, True)
-        return fk.torque_balance(*(a[0] for a in w), smoothing, viscous, weights=down[0])
+        return friction.torque_balance(*(a[0] for a in w), smoothing, viscous, weights=down[0])
     w = fk._wishes(theta[None, None, :] - along, *fk._sin_cos(theta, along), q, where=True)
-    return fk.torque_balance(*(a[0] for a in w), smoothing, viscous)
+    return friction.torque_balance(*(a[0] for a in w), smoothing, viscous)
 
 
 def _integrate(rates: np.ndarray, theta: np.ndarray, head0: np.ndarray, yaw0: float

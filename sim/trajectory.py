@@ -245,12 +245,9 @@ def _damage(arrays: dict) -> str | None:
     size = {"M": len(labels), "F": len(time), "N": body.shape[2],
             "K": arrays["footholds"].shape[1] if arrays["footholds"].ndim == 3 else -1,
             "2": 2, "3": 3}
-    for name, kinds, letters in _LAYOUT:
-        a = arrays[name]
-        want = tuple(size[c] for c in letters)
-        if a.shape != want or a.dtype.kind not in kinds:
-            return (f"{name} is {a.dtype} of shape {a.shape}; expected shape "
-                    f"({', '.join(letters)}) = {want} of {'/'.join(kinds)} kind")
+    problem = _layout_damage(arrays, _LAYOUT, size)
+    if problem:
+        return problem
     if not np.isfinite(time).all() or (np.diff(time) <= 0).any():
         return "time is not finite and increasing"
     for name in ("walk", "undulation", "cycle_speed", "lane_x", *DIMENSION_KEYS):
@@ -267,12 +264,9 @@ def _damage(arrays: dict) -> str | None:
         for name in _FINITE:
             if not np.isfinite(arrays[name][m, :, :n]).all():
                 return f"{name} of model {m} holds NaN or infinity within its {n} segments"
-    for name, kinds, letters in _PHYSICS_LAYOUT:
-        a = arrays.get(name)
-        want = tuple(size[c] for c in letters)
-        if a is not None and (a.shape != want or a.dtype.kind not in kinds):
-            return (f"{name} is {a.dtype} of shape {a.shape}; expected shape "
-                    f"({', '.join(letters)}) = {want} of {'/'.join(kinds)} kind")
+    problem = _layout_damage(arrays, _PHYSICS_LAYOUT, size, optional=True)
+    if problem:
+        return problem
     world = arrays.get("world")
     if world is not None:
         problem = _world_damage(world, arrays.get("ground_grid"))
@@ -283,13 +277,33 @@ def _damage(arrays: dict) -> str | None:
                              or not set(legs.tolist()) <= set(CONTROLLERS)):
         return (f"legs is {legs.dtype} of shape {legs.shape}; expected (M,) of "
                 f"{', '.join(CONTROLLERS)}")
-    ids = arrays["foothold_id"]
-    if ids.size and (ids.min() < -1 or ids.max() >= size["K"]):
+    return _foothold_damage(arrays["foothold_id"], arrays["footholds"])
+
+
+def _layout_damage(arrays: dict, layout, size: dict, optional: bool = False) -> str | None:
+    """The first array of ``layout`` (name, dtype kinds, axis letters) whose shape or kind is
+    not what ``size`` gives the letters; ``optional`` arrays may be absent."""
+    for name, kinds, letters in layout:
+        a = arrays.get(name) if optional else arrays[name]
+        if a is None:
+            continue
+        want = tuple(size[c] for c in letters)
+        if a.shape != want or a.dtype.kind not in kinds:
+            return (f"{name} is {a.dtype} of shape {a.shape}; expected shape "
+                    f"({', '.join(letters)}) = {want} of {'/'.join(kinds)} kind")
+    return None
+
+
+def _foothold_damage(ids: np.ndarray, footholds: np.ndarray) -> str | None:
+    """Whether every sample's foothold index points into its model's table, at a finite
+    foothold."""
+    k = footholds.shape[1]
+    if ids.size and (ids.min() < -1 or ids.max() >= k):
         return (f"foothold_id runs from {ids.min()} to {ids.max()}; expected -1 (swing) or an "
-                f"index below {size['K']} into footholds")
-    for m in range(size["M"]):
+                f"index below {k} into footholds")
+    for m in range(len(ids)):
         used = np.unique(ids[m][ids[m] >= 0])
-        if used.size and not np.isfinite(arrays["footholds"][m, used]).all():
+        if used.size and not np.isfinite(footholds[m, used]).all():
             return f"a foothold that model {m} stands on holds NaN or infinity"
     return None
 

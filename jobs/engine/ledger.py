@@ -21,7 +21,7 @@ from pathlib import Path
 
 from mukade.files import remove_file, sha256_file
 
-from .outputs import RECORD_LIMIT, SHA256_HEX, STATE_DIR, append_state, read_state
+from .records import RECORD_LIMIT, SHA256_HEX, STATE_DIR, append_state, read_state
 
 LEDGER = "frames.jsonl"
 

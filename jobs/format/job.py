@@ -14,8 +14,8 @@ from typing import Any
 from mukade.files import json_safe
 from mukade.sim import stability
 from mukade.sim.course import Course
-from mukade.sim.fk import swing_problem
 from mukade.sim.model import MATCH_IK, PYRAMID_FRICTION, FKSettings, IKSettings, ModelSpec
+from mukade.sim.posture import swing_problem
 from mukade.sim.terrain import MAX_SLOPE
 from mukade.sim.world import World
 

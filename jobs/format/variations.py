@@ -15,7 +15,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from mukade.sim import fk
-from mukade.sim.model import CONES, MATCH_IK, WAVE_DIRECTIONS
+from mukade.sim.model import BALANCES, CONES, FRICTIONS, MATCH_IK, WAVE_DIRECTIONS
 
 from .job import (
     FRAME_TOLERANCE,
@@ -113,9 +113,9 @@ SETTINGS = (
     Setting("physics.body_gain", "model", PHYSICS, "factor", _fixed(0.5, 2.0)),
     Setting("gait.legs", "choice", ALL, "value", _other_legs),
     Setting("gait.friction", "choice", FK_ONLY, "value",
-            _other("gait.friction", ("dry", "viscous"))),
+            _other("gait.friction", FRICTIONS)),
     Setting("gait.balance", "choice", FK_ONLY, "value",
-            _other("gait.balance", ("force", "force_torque"))),
+            _other("gait.balance", BALANCES)),
     Setting("gait.leg_waves", "choice", DRIVEN, "value", _fixed(1.0, 2.0),
             label="gait.leg_waves, one for all"),
     Setting("gait.wave_direction", "choice", DRIVEN, "value",

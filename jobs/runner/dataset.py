@@ -1,6 +1,6 @@
 """`mukade run` of a dataset job: its clips, each a run of its own in ``clips/``, one after
 another, then the card. A clip that an earlier run finished is kept only if it proves it
-(:func:`~mukade.jobs.engine.outputs.finished_run`); any other is made again, its own run
+(:func:`~mukade.jobs.engine.records.finished_run`); any other is made again, its own run
 keeping what of it is intact, so a dataset stopped anywhere, or damaged, resumes to the same
 files and card as one made in one go."""
 
@@ -11,7 +11,7 @@ import time
 
 from mukade.errors import MukadeError
 from mukade.files import sha256_file
-from mukade.jobs.engine.outputs import finished_run, listed, nested_folder
+from mukade.jobs.engine.records import finished_run, listed, nested_folder
 from mukade.jobs.format.dataset import clip_job, clip_name
 from mukade.render.annotate import truth_files
 from mukade.report.dataset import card, summary

@@ -23,15 +23,11 @@ from mukade.errors import INTERRUPTED, TERMINATED, MukadeError, Terminated
 from mukade.files import HeldFolders, write_bytes
 from mukade.jobs.engine.executors import RunOptions, run_chunks
 from mukade.jobs.engine.ledger import FrameLedger
-from mukade.jobs.engine.outputs import (
-    STATE_DIR,
-    OutputDir,
-    tmp_folder_of,
-    worker_recorder,
-)
+from mukade.jobs.engine.outputs import OutputDir, tmp_folder_of
 from mukade.jobs.engine.overlap import Behind
 from mukade.jobs.engine.progress import Progress
 from mukade.jobs.engine.provenance import package_versions, source_key
+from mukade.jobs.engine.records import STATE_DIR, worker_recorder
 from mukade.jobs.format.job import Job, still_frame
 from mukade.render import backend, composite
 from mukade.render.annotate import Annotator, truth_files, truth_writes

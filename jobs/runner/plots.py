@@ -11,7 +11,8 @@ import sys
 from pathlib import Path
 
 from mukade.errors import MukadeError, bad_input, cannot_read
-from mukade.jobs.engine.outputs import OutputDir, Records, read_state
+from mukade.jobs.engine.outputs import OutputDir
+from mukade.jobs.engine.records import Records, read_state
 from mukade.jobs.format.schema import uncarried
 from mukade.jobs.format.spec import COLOUR
 from mukade.report import plots

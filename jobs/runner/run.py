@@ -17,8 +17,9 @@ from mukade.jobs.engine import console, executors
 from mukade.jobs.engine.beside import Beside
 from mukade.jobs.engine.executors import RunOptions
 from mukade.jobs.engine.ledger import FrameLedger
-from mukade.jobs.engine.outputs import OutputDir, listed
+from mukade.jobs.engine.outputs import OutputDir
 from mukade.jobs.engine.provenance import git_commit, package_versions, source_key
+from mukade.jobs.engine.records import listed
 from mukade.jobs.format.job import Job
 from mukade.jobs.format.schema import setting_text
 from mukade.jobs.format.variations import fk_leg_words, trials

@@ -44,15 +44,20 @@ FORBIDDEN = {
 }
 for _i, _layer in enumerate(LAYERS):
     FORBIDDEN[_layer] = FORBIDDEN.get(_layer, ()) + LAYERS[_i + 1:]
-#: the most lines the commands (jobs/runner) may have: the machinery is the engine's, the
-#: science the analysis', the text and figures the report's (1500 for six commands; 1700
-#: since `mukade robustness`, whose settings are the format's and whose sums the analysis';
-#: 1850 since `--annotate` and `[dataset]`, whose ground truth is the renderer's, whose clips
-#: the format draws and whose formats and card the report's; 1860 since a frame worker
-#: composites and writes a frame while it traces the next, on the engine's `Behind`)
-RUNNER_LINES = 1860
-#: the most lines a function has, outside the numerical kernels of sim/
+#: the most lines a module has: one subject a file
+FILE_LINES = 600
+#: the most lines a function has, outside the numerical kernels below
 FUNCTION_LINES = 60
+#: the numerical kernels that may be longer, each with why it stays whole: an iteration whose
+#: state is a handful of arrays, split only by passing them all back and forth
+KERNELS = {
+    "mukade.sim.friction.torque_balance": "Newton's method on the body's velocity and yaw "
+                                          "rate, with its line search, in one loop",
+    "mukade.sim.friction._median_xy": "the dry-friction median: Newton steps with halvings "
+                                      "and a Weiszfeld fall-back, vectorised over sets",
+    "mukade.sim.ik.ccd_planar": "cyclic coordinate descent of a leg's two pitch joints, "
+                                "vectorised over every leg at once",
+}
 
 
 def modules() -> dict[str, Path]:
@@ -107,19 +112,31 @@ def graph() -> dict[str, set[str]]:
         for name, path in mods.items()}
 
 
-def test_the_commands_are_short_and_so_are_the_functions():
-    runner = sum(len(p.read_text().splitlines()) for p in (ROOT / "jobs" / "runner").glob("*.py"))
-    assert runner <= RUNNER_LINES, f"jobs/runner has {runner} lines"
-    long = []
-    for name, path in modules().items():
-        if within(name, "mukade.sim"):
-            continue
-        for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
-                lines = node.end_lineno - node.lineno + 1
-                if lines > FUNCTION_LINES:
-                    long.append(f"{name}.{node.name}: {lines} lines")
+def test_modules_are_short():
+    long = [f"{name}: {lines} lines" for name, path in modules().items()
+            if (lines := len(path.read_text().splitlines())) > FILE_LINES]
     assert not long, "\n".join(long)
+
+
+def functions(name: str, path: Path):
+    """(qualified name, lines) of every function of a module, methods as Class.method."""
+    def visit(node, prefix):
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                yield f"{prefix}.{child.name}", child.end_lineno - child.lineno + 1
+                yield from visit(child, f"{prefix}.{child.name}")
+            elif isinstance(child, ast.ClassDef):
+                yield from visit(child, f"{prefix}.{child.name}")
+    yield from visit(ast.parse(path.read_text()), name)
+
+
+def test_functions_are_short_but_the_named_kernels():
+    found = dict(f for name, path in modules().items() for f in functions(name, path))
+    long = [f"{name}: {lines} lines" for name, lines in found.items()
+            if lines > FUNCTION_LINES and name not in KERNELS]
+    assert not long, "\n".join(long)
+    # a kernel that is gone, or has become short, leaves the list
+    assert not [k for k in KERNELS if found.get(k, 0) <= FUNCTION_LINES], KERNELS
 
 
 def test_the_package_has_every_layer():

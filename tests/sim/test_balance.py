@@ -12,6 +12,7 @@ import pytest
 
 from mukade.analysis.metrics import gait_phasors, headings, run_metrics
 from mukade.sim import fk
+from mukade.sim.friction import torque_balance
 from mukade.sim.model import Dimensions, GaitSettings, ModelSpec
 from mukade.sim.simulate import sample_times, simulate
 
@@ -115,13 +116,13 @@ def test_the_torque_balance_solves_least_squares_and_least_sliding():
     fx, fy = rng.normal(size=(7, 5)), rng.normal(size=(7, 5))
     wx, wy = rng.normal(size=(7, 5)), rng.normal(size=(7, 5))
     for viscous in (True, False):
-        x = fk.torque_balance(wx, wy, fx, fy, 0.01, viscous)
+        x = torque_balance(wx, wy, fx, fy, 0.01, viscous)
         ex = x[:, 0] + x[:, 2] * -fy - wx
         ey = x[:, 1] + x[:, 2] * fx - wy
         w = 1.0 if viscous else 1.0 / np.sqrt(ex * ex + ey * ey + 1e-4)
         grad = [(w * ex).sum(0), (w * ey).sum(0), (w * (-fy * ex + fx * ey)).sum(0)]
         assert np.abs(grad).max() < 1e-8
-    dry, least = (fk.torque_balance(wx, wy, fx, fy, 0.01, v) for v in (False, True))
+    dry, least = (torque_balance(wx, wy, fx, fy, 0.01, v) for v in (False, True))
 
     def sliding(x):
         return np.hypot(x[:, 0] - x[:, 2] * fy - wx, x[:, 1] + x[:, 2] * fx - wy).sum(0)

@@ -16,8 +16,9 @@ import pytest
 from mukade.analysis.metrics import run_metrics
 from mukade.errors import MukadeError
 from mukade.jobs.format.loader import load_job
-from mukade.sim.fk import dry_median, dry_median_path, swing_problem
+from mukade.sim.friction import dry_median, dry_median_path
 from mukade.sim.model import Dimensions, GaitSettings, ModelSpec
+from mukade.sim.posture import swing_problem
 from mukade.sim.simulate import sample_times, simulate
 
 FK = GaitSettings(legs="fk")
