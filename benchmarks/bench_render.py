@@ -44,6 +44,7 @@ from mukade.jobs.runner.pictures import job_pipeline
 from mukade.jobs.runner.run import simulate_job
 from mukade.render import backend, composite
 from mukade.render.adaptive import CRITERIA, Criteria
+from mukade.render.image import ImageSpec
 from mukade.render.images import write_image
 from mukade.render.video import VideoWriter
 from mukade.scene.style import to_srgb8
@@ -61,8 +62,9 @@ def rmse(image: np.ndarray, reference: np.ndarray) -> float:
 def stages(job, traj, variant, n_frames) -> dict:
     """Part 1: per-stage medians over frames 3.., kernels compiled late, memory."""
     import drjit as dr
-    width, height, spp = job.render.resolved()
-    pipeline = job_pipeline(job, traj, variant, width, height, spp, threads=None)
+    image = job.render.image()
+    width, height = image.size
+    pipeline = job_pipeline(job, traj, variant, image, threads=None)
     scene, renderer = pipeline.scene, pipeline.renderer
     dr.set_flag(dr.JitFlag.KernelHistory, True)
     frames = np.linspace(0, job.info.frames - 1, n_frames).round().astype(int)
@@ -138,7 +140,7 @@ def sampling(job, traj, variant, repeats, reference_spp) -> dict:
           f"{'refined':>8} {'RMSE':>8}")
     for preset in ("preview", "final"):
         width, height, spp = QUALITY[preset]
-        pipeline = job_pipeline(job, traj, variant, width, height, spp, threads=None)
+        pipeline = job_pipeline(job, traj, variant, ImageSpec(width, height, spp), threads=None)
         renderer = pipeline.renderer
         renderer.update(pipeline.scene.frame(f))
         reference = to_srgb8(renderer.render(12345, reference_spp, "uniform")) / 255.0
@@ -175,7 +177,7 @@ def criteria(job, traj, variant, repeats, reference_spp) -> None:
     """Part 3: the refinement criteria one at a time (preview, adaptive)."""
     f = job.info.frames // 2
     width, height, spp = QUALITY["preview"]
-    pipeline = job_pipeline(job, traj, variant, width, height, spp, threads=None)
+    pipeline = job_pipeline(job, traj, variant, ImageSpec(width, height, spp), threads=None)
     renderer = pipeline.renderer
     renderer.update(pipeline.scene.frame(f))
     reference = to_srgb8(renderer.render(12345, reference_spp, "uniform")) / 255.0

@@ -47,14 +47,23 @@ import json, statistics, sys, time
 import numpy as np
 from mukade.jobs.format.loader import load_job, resolve_job_path
 from mukade.jobs.runner.pictures import job_pipeline
-from mukade.jobs.runner.run import simulate_job
 from mukade.scene.style import to_srgb8
 repeats = int(sys.argv[1])
+from mukade.jobs.runner.run import simulate_job
 job = load_job(resolve_job_path("paper/verification1"))
 traj = simulate_job(job)
-w, h, spp = job.render.resolved()
-pipeline = job_pipeline(job, traj, "llvm_ad_rgb", w, h, spp, threads=None,
-                        sampling="adaptive")
+try:                        # the image as one value (a baseline from before it: three)
+    from mukade.render.image import ImageSpec
+    image = job.render.image().but(sampling="adaptive")
+    w, h, spp = image.size + (image.spp,)
+    def adaptive_pipeline(threads):
+        return job_pipeline(job, traj, "llvm_ad_rgb", image, threads=threads)
+except ImportError:
+    w, h, spp = job.render.resolved()
+    def adaptive_pipeline(threads):
+        return job_pipeline(job, traj, "llvm_ad_rgb", w, h, spp, threads=threads,
+                            sampling="adaptive")
+pipeline = adaptive_pipeline(None)
 r, f = pipeline.renderer, 150
 r.update(pipeline.scene.frame(f))
 ref = r.render(12345, 1024, "uniform")
@@ -83,8 +92,18 @@ from mukade.jobs.runner.pictures import job_pipeline
 from mukade.jobs.runner.run import simulate_job
 job = load_job(resolve_job_path("paper/verification1"))
 traj = simulate_job(job)
-w, h, spp = job.render.resolved()
-pipeline = job_pipeline(job, traj, "llvm_ad_rgb", w, h, spp, threads=1, sampling="adaptive")
+try:                        # the image as one value (a baseline from before it: three)
+    from mukade.render.image import ImageSpec
+    image = job.render.image().but(sampling="adaptive")
+    w, h, spp = image.size + (image.spp,)
+    def adaptive_pipeline(threads):
+        return job_pipeline(job, traj, "llvm_ad_rgb", image, threads=threads)
+except ImportError:
+    w, h, spp = job.render.resolved()
+    def adaptive_pipeline(threads):
+        return job_pipeline(job, traj, "llvm_ad_rgb", w, h, spp, threads=threads,
+                            sampling="adaptive")
+pipeline = adaptive_pipeline(1)
 t1 = time.perf_counter()
 pipeline.linear(150)
 t2 = time.perf_counter()

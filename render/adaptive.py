@@ -34,6 +34,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .image import ImageSpec
+
 
 @dataclass(frozen=True)
 class Criteria:
@@ -147,16 +149,17 @@ class SampleHits:
 
 class AdaptiveRender:
     """Renders frames of a loaded Mitsuba scene (JIT variant, the ``mukade_figure`` integrator,
-    a box-filtered film) adaptively, with ``spp`` samples in a refined pixel."""
+    a box-filtered film) adaptively: ``image``'s size, with its ``spp`` samples in a refined
+    pixel (an :class:`~mukade.render.image.ImageSpec` is within the 2^32 samples a frame that
+    the sample indices allow)."""
 
-    def __init__(self, mi, mi_scene, width: int, height: int, spp: int,
-                 criteria: Criteria = CRITERIA):
+    def __init__(self, mi, mi_scene, image: ImageSpec, criteria: Criteria = CRITERIA):
         import drjit as dr
         self.mi, self.dr = mi, dr
         self.scene = mi_scene
         self.sensor = mi_scene.sensors()[0]
         self.integrator = mi_scene.integrator()
-        self.width, self.height, self.spp = width, height, spp
+        self.width, self.height, self.spp = image.width, image.height, image.spp
         self.criteria = criteria
         #: what each sample saw, for ground truth: a function of (interaction, hit) -> an ID
         #: per sample (set by :class:`mukade.render.annotate.Annotator`); None: not kept
@@ -168,9 +171,7 @@ class AdaptiveRender:
         #: the flat ground in closed form (:class:`.integrator.GroundPlane`), while its mesh
         #: is out of the BVH; None: every surface is in the BVH
         self.ground = None
-        if width * height * spp >= 2**32:
-            raise ValueError(f"{width}x{height} at {spp} samples is over 2^32 samples a frame")
-        self.stats = FrameStats(width * height, 0, 0)
+        self.stats = FrameStats(image.width * image.height, 0, 0)
 
     def _ray(self, pixel, index, seed):
         """The camera rays of the samples ``index`` (in pixels ``pixel``), and the pixels'

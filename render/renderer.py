@@ -26,6 +26,7 @@ from mukade.errors import MukadeError
 
 from .adaptive import CRITERIA, AdaptiveRender, Criteria, FrameStats
 from .backend import load_mitsuba
+from .image import ImageSpec
 
 if TYPE_CHECKING:
     from mukade.scene.camera import Camera
@@ -34,15 +35,8 @@ if TYPE_CHECKING:
 #: pixel filter: the box filter costs a third of the gaussian's splatting here and, at the same
 #: time per frame, allows more samples (less noise) than the gaussian at 4 spp
 RFILTER = "box"
-SAMPLING = ("adaptive", "uniform")
 #: how far below the flat ground its mesh is kept while the ground is met in closed form, m
 OUT_OF_SIGHT = 1e4
-
-
-def square_spp(spp: int) -> int:
-    """The stratified sampler takes square sample counts."""
-    side = max(1, int(round(math.sqrt(spp))))
-    return side * side
 
 
 def level_rectangle(vertices, faces, tolerance: float = 1e-6):
@@ -111,18 +105,18 @@ class FrameRenderer:
         threads : render threads of a CPU variant (None: drjit's default, all cores). One
         thread renders bit for bit the same image every time; with more, a uniform render may
         differ in the last bits, as the order of accumulation varies.
-        sampling : ``adaptive`` or ``uniform``; ``scalar_rgb`` renders uniform either way."""
-        if sampling not in SAMPLING:
-            raise MukadeError(f"sampling {sampling!r}: expected one of {', '.join(SAMPLING)}")
+        sampling : ``adaptive`` or ``uniform``; the rules of both are
+        :class:`~mukade.render.image.ImageSpec`'s (``scalar_rgb`` renders uniform)."""
+        camera = first.camera
+        #: the image this renderer makes, as its variant renders it
+        self.image = ImageSpec(camera.width, camera.height, spp, sampling).on(variant)
         self.variant = variant
         self.mi = mi = load_mitsuba(variant)
         self.dr = __import__("drjit")
         if threads is not None and variant.startswith("llvm"):
             self.dr.set_thread_count(threads)
         self.jit = not variant.startswith("scalar")
-        camera = first.camera
-        self.width, self.height = camera.width, camera.height
-        self.spp = square_spp(spp)
+        self.width, self.height, self.spp = camera.width, camera.height, self.image.spp
         desc: dict = {"type": "scene", **self._lighting(scene.light)}
         self._sun = scene.light.sun_direction
         desc["sensor"] = {
@@ -140,7 +134,7 @@ class FrameRenderer:
         self.plane = self._flat_ground(ground)
         self._enclose(moving, camera)
         self._ground_out = False
-        self.sampling = sampling if self.jit else "uniform"
+        self.sampling = self.image.sampling
         self._adaptive: dict[tuple[int, Criteria], AdaptiveRender] = {}
         #: the adaptive renderer of the last adaptive frame (its refined pixels)
         self.last_adaptive: AdaptiveRender | None = None
@@ -281,24 +275,23 @@ class FrameRenderer:
         """(H, W, 3) float32 linear RGB, with ``spp`` samples (default: the renderer's) and
         ``sampling`` (default: the renderer's; ``scalar_rgb``: always uniform); an adaptive
         render refines where ``criteria`` say (:class:`.adaptive.Criteria`)."""
-        spp = square_spp(spp or self.spp)
-        sampling = self.sampling if sampling is None or not self.jit else sampling
-        n_pixels = self.width * self.height
-        refine = sampling == "adaptive" and n_pixels * spp < 2**32
+        image = self.image.but(spp, sampling).on(self.variant)
+        spp, refine = image.spp, image.sampling == "adaptive"
         if self._ground(refine):
             self.params.update()
         if refine:
             if (spp, criteria) not in self._adaptive:
                 self._adaptive[spp, criteria] = AdaptiveRender(
-                    self.mi, self.mi_scene, self.width, self.height, spp, criteria)
+                    self.mi, self.mi_scene, image, criteria)
             adaptive = self.last_adaptive = self._adaptive[spp, criteria]
             adaptive.label, adaptive.label_plane = self.label, self.label_plane
             adaptive.ground = self.plane if self._ground_out else None
-            image = adaptive.render(seed)
+            pixels = adaptive.render(seed)
             self.stats = adaptive.stats
             self.hits = adaptive.hits if self.label is not None else None
-            return image
+            return pixels
         self.hits = None
         img = self.mi.render(self.mi_scene, seed=int(seed), spp=spp)
+        n_pixels = self.width * self.height
         self.stats = FrameStats(n_pixels, n_pixels if spp > 1 else 0, n_pixels * spp)
         return np.array(img, dtype=np.float32, copy=True)

@@ -47,7 +47,7 @@ def card(job, data: dict) -> str:
              f"A dataset of {data['clips']} clips, made by mukade from `[dataset]` with seed "
              f"{data['seed']}: each clip is a run of "
              f"its own under `clips/` ({job.info.duration:g} s at {job.info.fps} fps, "
-             f"{job.render.resolved()[0]}x{job.render.resolved()[1]}), annotated "
+             f"{'x'.join(map(str, job.render.image().size))}), annotated "
              "(`annotations/`, `masks/`, `dlc/` in each"
              f"{', and `depth/`' if job.annotations.depth else ''}). The same seed makes "
              "the same clips, bit for bit on one machine.", "", "## Counts", "",

@@ -320,12 +320,8 @@ def _cross_checks(job: Job, problems: Problems) -> None:
         if t > job.info.duration:
             problems.add(f"stills.times[{i}]", f"{t:g} is after the end of the run; expected "
                          f"times in [0, {job.info.duration:g}] (job.duration)")
-    width, height, spp = job.render.resolved()
-    if job.render.sampling == "adaptive" and width * height * spp >= 2**32:
-        problems.add("render.spp", f"{spp} samples in a refined pixel at {width}x{height} is "
-                     "over 2^32 samples a frame; expected at most "
-                     f"{(2**32 - 1) // (width * height)} for adaptive sampling, or "
-                     'render.sampling = "uniform"')
+    for key, message in job.render.problems():
+        problems.add(key, message)
     _model_checks(job, problems)
     _world_checks(job, problems)
     if job.dataset is not None:

@@ -12,7 +12,7 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 from mukade.render.backend import AUTO, VARIANTS
-from mukade.render.renderer import SAMPLING
+from mukade.render.image import SAMPLING, ImageSpec, image_problems
 from mukade.render.video import X264_PRESETS
 from mukade.sim.course import PATHS, PathSpec
 from mukade.sim.model import (
@@ -372,9 +372,19 @@ class Render:
     keep_exr: bool = flag(False, doc="also keep the linear renders as `raw/frame_NNNNN.exr`")
     labels: bool = flag(True, doc="draw lane labels, distances, time and line distances")
 
-    def resolved(self) -> tuple[int, int, int]:
+    def _size_and_spp(self) -> tuple[int, int, int]:
         w, h, spp = QUALITY[self.quality]
         return (self.width or w, self.height or h, self.spp or spp)
+
+    def problems(self) -> list[tuple[str, str]]:
+        """What keeps this image from rendering, as (key, message) (the image's own rules:
+        :func:`~mukade.render.image.image_problems`)."""
+        return [(f"render.{name}", message)
+                for name, message in image_problems(*self._size_and_spp(), self.sampling)]
+
+    def image(self) -> ImageSpec:
+        """The job's image: the quality's size and samples where the job leaves them out."""
+        return ImageSpec(*self._size_and_spp(), self.sampling)
 
 
 @dataclass(frozen=True)

@@ -73,8 +73,9 @@ def _describe(console: Console, job, out_dir: Path | None = None,
     for m in job.models:
         detail(f"  model {m.label}: walk {m.walk:g}, undulation {m.undulation:g}")
     if pictures:
-        width, height, spp = job.render.resolved()
-        detail(f"pictures: {width}x{height}, {job.render.sampling} sampling, {spp} spp, "
+        image = job.render.image()
+        detail(f"pictures: {image.width}x{image.height}, {image.sampling} sampling, "
+               f"{image.spp} spp, "
                f"variant {job.render.variant}")
 
 

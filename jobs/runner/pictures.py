@@ -31,9 +31,9 @@ from mukade.jobs.engine.records import STATE_DIR, worker_recorder
 from mukade.jobs.format.job import Job, still_frame
 from mukade.render import backend, composite
 from mukade.render.annotate import Annotator, truth_files, truth_writes
+from mukade.render.image import ImageSpec
 from mukade.render.images import read_image, remove_partial, write_image
 from mukade.render.pipeline import FramePipeline, exr_metadata
-from mukade.render.renderer import square_spp
 from mukade.render.video import VideoWriter
 from mukade.report import trackers
 from mukade.scene import style
@@ -88,13 +88,13 @@ def job_scene(job: Job, traj: Trajectory, width: int, height: int) -> Scene:
     return Scene(traj, scene_settings(job, width, height))
 
 
-def job_pipeline(job: Job, traj: Trajectory, variant: str, width: int, height: int, spp: int,
-                 *, threads: int | None = 1, first: int = 0,
-                 sampling: str | None = None) -> FramePipeline:
-    """The frame pipeline of a job's pictures: its scene, its sampling (or ``sampling``), its
-    labels and seed (see :class:`mukade.render.pipeline.FramePipeline`)."""
-    return FramePipeline(job_scene(job, traj, width, height), variant, spp,
-                         sampling=sampling or job.render.sampling, labels=job.render.labels,
+def job_pipeline(job: Job, traj: Trajectory, variant: str, image: ImageSpec | None = None,
+                 *, threads: int | None = 1, first: int = 0) -> FramePipeline:
+    """The frame pipeline of a job's pictures: its scene, its image (or ``image``), its labels
+    and seed (see :class:`mukade.render.pipeline.FramePipeline`)."""
+    image = image or job.render.image()
+    return FramePipeline(job_scene(job, traj, image.width, image.height), variant, image.spp,
+                         sampling=image.sampling, labels=job.render.labels,
                          seed=job.render.seed, threads=threads, first=first)
 
 
@@ -110,16 +110,16 @@ def pixel_settings(job: Job) -> dict:
     return settings
 
 
-def frame_key_base(job: Job, variant: str, width: int, height: int, spp: int,
-                   sampling: str = "uniform") -> str:
+def frame_key_base(job: Job, variant: str, image: ImageSpec) -> str:
     """The ledger's key base of a job's frames: a hash of all that decides their pixels (the
     job's pixel settings and its scene's, the renderer's, the libraries' versions and the
     source of :data:`PIXEL_PACKAGES`)."""
     versions = package_versions(PIXEL_LIBRARIES)
     versions.pop("python")
     material = {"settings": pixel_settings(job), "variant": variant,
-                "scene": dataclasses.asdict(scene_settings(job, width, height)),
-                "image": [width, height, spp], "sampling": sampling, "versions": versions,
+                "scene": dataclasses.asdict(scene_settings(job, image.width, image.height)),
+                "image": [image.width, image.height, image.spp], "sampling": image.sampling,
+                "versions": versions,
                 "code": source_key(PIXEL_PACKAGES)}
     return hashlib.sha256(json.dumps(material, sort_keys=True).encode()).hexdigest()
 
@@ -172,10 +172,7 @@ class RenderPlan:
     job: Job
     traj: Trajectory
     variant: str
-    width: int
-    height: int
-    spp: int
-    sampling: str = "uniform"
+    image: ImageSpec                   # as the variant renders it
     out_root: str = "."
     primary: dict | None = None        # sample -> path (under out_root) of its display image
     raw: bool = False                  # also keep the linear render as raw/frame_NNNNN.exr
@@ -191,8 +188,7 @@ class FrameWorker:
 
     def __init__(self, plan: RenderPlan):
         self.plan = plan
-        self.pipeline = job_pipeline(plan.job, plan.traj, plan.variant, plan.width,
-                                     plan.height, plan.spp, threads=1, sampling=plan.sampling)
+        self.pipeline = job_pipeline(plan.job, plan.traj, plan.variant, plan.image, threads=1)
         self.folders = HeldFolders(Path(plan.out_root), plan.folders)
         self.annotator = (Annotator(self.pipeline.renderer, self.pipeline.scene, plan.depth)
                           if plan.truth else None)
@@ -319,10 +315,7 @@ class _Pictures:
         self.job, self.traj, self.out, self.log, self.options = job, traj, out, log, options
         self.variant = variant or backend.choose_variant(
             job.render.variant, warn=lambda msg: print(msg, file=sys.stderr))
-        self.sampling = job.render.sampling if not self.variant.startswith("scalar") \
-            else "uniform"
-        self.width, self.height, spp = job.render.resolved()
-        self.spp = square_spp(spp)
+        self.image = job.render.image().on(self.variant)
         self.timings: dict[str, float] = defaultdict(float)
         self.clock = time.perf_counter()
         self.still_frames, self.sheet, self.order = _picture_frames(job)
@@ -353,9 +346,7 @@ class _Pictures:
         """The frames an earlier run finished (the ledger's), the folders and files claimed,
         the rest handed to the workers; returns the stream of their results."""
         job, out = self.job, self.out
-        self.ledger = FrameLedger(out.root, frame_key_base(job, self.variant, self.width,
-                                                           self.height, self.spp,
-                                                           self.sampling))
+        self.ledger = FrameLedger(out.root, frame_key_base(job, self.variant, self.image))
         if self.options.force:
             self.ledger.forget()
         self.ledger.load()
@@ -369,8 +360,7 @@ class _Pictures:
         # every file this run writes is the run's before a worker writes it (a file of anyone
         # else's in the way stops the run here, before anything is written over)
         out.claim(*picture_outputs(job))
-        plan = RenderPlan(job, self.traj, self.variant, self.width, self.height, self.spp,
-                          self.sampling, out_root=str(out.root),
+        plan = RenderPlan(job, self.traj, self.variant, self.image, out_root=str(out.root),
                           primary={f: self.primary(f) for f in self.todo},
                           raw=job.render.keep_exr, folders=out.folders.inodes(),
                           truth=job.annotations.enabled, depth=job.annotations.depth,
@@ -382,7 +372,7 @@ class _Pictures:
         stream = run_chunks(FrameWorker, plan, self.todo, self.options, most=FRAMES_PER_CHUNK,
                             name=lambda f: f"frame {f}")
         if job.video.enabled:
-            self.video = VideoWriter(out.path("video.mp4"), self.width, self.height,
+            self.video = VideoWriter(out.path("video.mp4"), *self.image.size,
                                      job.info.fps, crf=job.video.crf, preset=job.video.preset,
                                      tmp_folder=out.tmp_folder)
         return stream
@@ -472,8 +462,9 @@ class _Pictures:
             contents = {k: v for k, v in made.items() if k.startswith(start)}
             if contents:
                 out.record_group(folder, what, contents)
-        result = PictureResult(variant=self.variant, width=self.width, height=self.height,
-                               spp=self.spp, rendered=len(self.todo), sampling=self.sampling,
+        image = self.image
+        result = PictureResult(variant=self.variant, width=image.width, height=image.height,
+                               spp=image.spp, rendered=len(self.todo), sampling=image.sampling,
                                timings=dict(self.timings), resumed=len(self.done),
                                samples=self.samples, refined_pixels=self.refined)
         if self.video is not None:

@@ -8,6 +8,7 @@ from mukade.jobs.format.loader import load_job, resolve_job_path
 from mukade.jobs.runner.pictures import job_pipeline
 from mukade.jobs.runner.run import simulate_job
 from mukade.render.adaptive import Criteria, stratified_position
+from mukade.render.image import ImageSpec
 from mukade.scene.ground import LINE_WIDTH, START_WIDTH
 from mukade.scene.style import to_srgb8
 
@@ -20,8 +21,8 @@ NOTHING = Criteria(shapes=False, shadows=False, normal_cos=None, depth_jump=None
 def v1(llvm_variant):
     job = load_job(resolve_job_path("paper/verification1"))
     traj = simulate_job(job)
-    pipeline = job_pipeline(job, traj, llvm_variant, W, H, SPP, threads=1,
-                            sampling="adaptive")
+    pipeline = job_pipeline(job, traj, llvm_variant, ImageSpec(W, H, SPP, "adaptive"),
+                            threads=1)
     adaptive = pipeline.linear(FRAME)
     mask = pipeline.renderer.last_adaptive.refined_mask()
     return job, traj, pipeline, adaptive, mask
@@ -137,7 +138,7 @@ def test_each_pair_compared_once_finds_what_eight_neighbours_find(v1):
         return np.pad(a, [(1, 1), (1, 1)] + [(0, 0)] * (a.ndim - 2), mode="edge")
 
     for crit in (Criteria(grow=False), Criteria()):
-        adaptive = AdaptiveRender(mi, renderer.mi_scene, W, H, SPP, crit)
+        adaptive = AdaptiveRender(mi, renderer.mi_scene, ImageSpec(W, H, SPP), crit)
         got = adaptive._unsettled(mi.UInt32(key.ravel()), mi.Float(distance.ravel()),
                                   mi.Vector3f(*normal.reshape(-1, 3).T))
         k, d, n = padded(key), padded(distance), padded(normal)

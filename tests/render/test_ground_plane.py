@@ -10,6 +10,7 @@ import pytest
 from mukade.jobs.format.loader import load_job
 from mukade.jobs.runner.pictures import job_pipeline
 from mukade.jobs.runner.run import simulate_job
+from mukade.render.image import ImageSpec
 from mukade.render.renderer import level_rectangle, mesh_parts
 from mukade.scene.ground import Track, ground_mesh
 
@@ -31,8 +32,8 @@ def test_a_level_rectangle_is_found_and_nothing_else():
 
 def pipeline_of(job_path, llvm_variant, sampling):
     job = load_job(job_path)
-    return job_pipeline(job, simulate_job(job), llvm_variant, W, H, SPP, threads=1,
-                        sampling=sampling)
+    return job_pipeline(job, simulate_job(job), llvm_variant, ImageSpec(W, H, SPP, sampling),
+                        threads=1)
 
 
 def test_the_uniform_render_meets_the_mesh_as_before(tiny_job, llvm_variant):

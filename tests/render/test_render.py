@@ -10,6 +10,7 @@ from helpers import DATA
 from mukade.jobs.format.loader import load_job, resolve_job_path
 from mukade.jobs.runner.pictures import job_pipeline
 from mukade.jobs.runner.run import simulate_job
+from mukade.render.image import ImageSpec
 from mukade.render.images import read_image, write_image
 from mukade.scene.ground import LINE_WIDTH, START_WIDTH
 from mukade.scene.style import to_srgb8
@@ -39,7 +40,8 @@ W, H = 640, 360
 def v1_small(llvm_variant):
     """Verification 1 at 640x360, camera fixed over the whole stretch, 4 spp."""
     job, traj = paper_job("verification1", ["camera.mode=fixed"])
-    pipeline = job_pipeline(job, traj, llvm_variant, W, H, 4, threads=None)
+    pipeline = job_pipeline(job, traj, llvm_variant, ImageSpec(W, H, 4, job.render.sampling),
+                            threads=None)
     return job, traj, pipeline.scene, pipeline
 
 
@@ -63,9 +65,9 @@ def test_reference_thumbnails(name, frames, sampling, llvm_variant, regen_thumbn
     sampling."""
     import OpenImageIO as oiio
     job, traj = paper_job(name)
-    pipeline = job_pipeline(job, traj, llvm_variant, THUMB_W, THUMB_H, THUMB_SPP,
-                            threads=1, first=frames[0],     # one thread: the same bits each time
-                            sampling=sampling)
+    image = ImageSpec(THUMB_W, THUMB_H, THUMB_SPP, sampling)
+    # one thread: the same bits each time
+    pipeline = job_pipeline(job, traj, llvm_variant, image, threads=1, first=frames[0])
     for f in frames:
         image = to_srgb8(pipeline.linear(f))
         ref = THUMBS / sampling / f"{name}_{f:05d}.png"
@@ -164,7 +166,8 @@ def test_labels_are_drawn(v1_small):
 
 def test_scalar_fallback_renders_the_same_scene(scalar_variant, v1_small):
     job, traj, scene, _ = v1_small
-    pipeline = job_pipeline(job, traj, scalar_variant, 96, 54, 4, threads=None, first=150)
+    pipeline = job_pipeline(job, traj, scalar_variant, ImageSpec(96, 54, 4, job.render.sampling),
+                            threads=None, first=150)
     assert job.render.sampling == "adaptive" and pipeline.renderer.sampling == "uniform"
     img = pipeline.linear(150)
     assert img.shape == (54, 96, 3) and np.isfinite(img).all()
