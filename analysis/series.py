@@ -9,7 +9,8 @@ import numpy as np
 
 from mukade.sim.trajectory import Trajectory
 
-from .metrics import head_contacts, headings, touchdowns
+from .contacts import head_contacts, touchdowns
+from .metrics import headings
 
 
 def distance_series(traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:

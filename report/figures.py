@@ -19,6 +19,7 @@ from mukade.analysis.series import (
     stepping_rows,
 )
 from mukade.scene.style import model_colour, srgb8_of
+from mukade.sim.controllers import CONTROLLERS
 from mukade.sim.trajectory import Trajectory
 
 from . import plots
@@ -51,7 +52,7 @@ def figures(traj: Trajectory, colours: list[str], title: str = "") -> dict:
 
     distance, speed = distance_series(traj)
     legs = [controller(traj, m) for m in range(M)]
-    dashed = [kind == "fk" for kind in legs] if len(set(legs)) > 1 else None
+    dashed = [CONTROLLERS[kind].dashed for kind in legs] if len(set(legs)) > 1 else None
     out["distance"] = plots.distance_plot(time, distance, speed, labels, colours, title,
                                           dashed)
 

@@ -12,7 +12,8 @@ from __future__ import annotations
 import numpy as np
 
 from mukade.analysis.conclusion import Conclusion
-from mukade.analysis.metrics import head_contacts
+from mukade.analysis.contacts import head_contacts
+from mukade.sim.controllers import CONTROLLERS
 
 from . import plots
 from .tables import fastest_text, markdown_table, markdown_text
@@ -108,12 +109,13 @@ def paper_table(number: str, title: str, duration: float, labels: list[str],
         rows.append(["thesis (m)", *(number_text(thesis.get(x)) for x in labels)])
     for legs, data in found.items():
         at = dict(zip(data["baseline"]["order"], data["baseline"]["distances_m"]))
-        rows.append([f"{legs.upper()} legs (m)", *(f"{at[x]:.3f}" for x in labels)])
+        rows.append([f"{CONTROLLERS[legs].words} (m)", *(f"{at[x]:.3f}" for x in labels)])
     lines = [f"# Table {number}", "", f"**{markdown_text(title)}** (after {duration:g} s)", "",
              *markdown_table(["model", *(markdown_text(x) for x in labels)], rows), "",
              f"- The thesis: {said}."]
     for legs, data in found.items():
-        lines.append(f"- {legs.upper()} legs: {fastest_text(conclusion_of(data['baseline']))}.")
+        lines.append(f"- {CONTROLLERS[legs].words}: "
+                     f"{fastest_text(conclusion_of(data['baseline']))}.")
     lines += ["", "**How far each conclusion holds** (`mukade robustness`: each setting "
               "changed on its own, every model alike; the values over which the fastest "
               "model stays the fastest):", ""]

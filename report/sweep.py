@@ -24,6 +24,7 @@ from mukade.analysis.sweep import (
     within,
 )
 from mukade.analysis.thesis import LINE_WALKS, PAPER_POINTS
+from mukade.sim.controllers import CONTROLLERS
 
 from .tables import csv_table
 
@@ -215,10 +216,9 @@ def fixed_words(job, run: bool = False) -> str:
     """What a sweep ``job`` of one mix over two settings holds fixed: its mix and legs
     (physics legs: their body and friction) and, with ``run``, how long each run is."""
     (walk, undulation), = job.sweep.mixes()
-    said = f"walk {walk:g}, undulation {undulation:g}, " + {
-        "ik": "IK legs", "fk": "FK legs",
-        "physics": f"physics legs ({job.physics.body} body, mu {job.physics.friction:g})"}[
-        job.gait.legs]
+    legs = CONTROLLERS[job.gait.legs]
+    said = f"walk {walk:g}, undulation {undulation:g}, {legs.words}" + (
+        f" ({job.physics.body} body, mu {job.physics.friction:g})" if legs.has_mass else "")
     if not run:
         return said
     return (f"One mix, {said}; each run {job.info.duration:g} s at {job.info.fps} fps. The "

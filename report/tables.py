@@ -12,6 +12,11 @@ from collections.abc import Iterable, Sequence
 
 from mukade.analysis.conclusion import TIE_RELATIVE, Conclusion
 from mukade.analysis.metrics import RunMetrics, controller_pairs
+from mukade.sim.controllers import CONTROLLERS
+from mukade.sim.model import GaitSettings
+
+#: the thesis' own leg controller (the default): a table names the legs where a run has others
+THESIS_LEGS = GaitSettings().legs
 
 
 def number(value, spec: str = ".3f", missing: str = "") -> str:
@@ -111,9 +116,8 @@ def distances_markdown(metrics: RunMetrics, paper: dict[str, float], title: str,
     rows = metrics.models
     body = [["walk", *(f"{r.walk:g}" for r in rows)],
             ["undulation", *(f"{r.undulation:g}" for r in rows)]]
-    if any(r.legs != "ik" for r in rows):
-        body.append(["legs", *(r.legs.upper() if r.legs in ("ik", "fk") else r.legs
-                               for r in rows)])
+    if any(r.legs != THESIS_LEGS for r in rows):
+        body.append(["legs", *(CONTROLLERS[r.legs].short for r in rows)])
         if legs:
             body.append(["leg waves (FK, physics)", *(markdown_text(legs.get(r.label, ""))
                                                       for r in rows)])
@@ -127,10 +131,11 @@ def distances_markdown(metrics: RunMetrics, paper: dict[str, float], title: str,
              "", f"Fastest: {fastest_text(metrics.conclusion)}.", ""]
     pairs = controller_pairs(rows)
     if pairs:
-        lines += ["**IK and FK legs, mix by mix**", ""]
+        a, b = (CONTROLLERS[r.legs].short for r in pairs[0])
+        lines += [f"**{a} and {b} legs, mix by mix**", ""]
         lines += markdown_table(
-            ["walk", "undulation", "IK (m)", "FK (m)", "FK - IK (m)", "thesis (m)",
-             "FK slid per stance (m)", "FK footfall error (m)"],
+            ["walk", "undulation", f"{a} (m)", f"{b} (m)", f"{b} - {a} (m)", "thesis (m)",
+             f"{b} slid per stance (m)", f"{b} footfall error (m)"],
             ([f"{ik.walk:g}", f"{ik.undulation:g}", number(ik.distance_m, ".2f"),
               number(fk.distance_m, ".2f"),
               number(fk.distance_m - ik.distance_m, ".2f"),

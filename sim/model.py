@@ -55,10 +55,6 @@ class Dimensions:
         return None
 
 
-#: leg controllers: inverse kinematics to footholds (the thesis' method), forward kinematics
-#: (joint angles prescribed by the phase, the thesis' future work), or physics (the FK angles
-#: as servo targets on a MuJoCo body with mass and contact, ``mukade.sim.physics``)
-LEG_CONTROLLERS = ("ik", "fk", "physics")
 #: inter-segment joints of physics legs: servo-driven to eq. 3.5, or a passive spring and damper
 BODIES = ("driven", "passive")
 #: MuJoCo's friction cones: the default pyramid, or the exact (elliptic) Coulomb cone
@@ -87,7 +83,8 @@ class GaitSettings:
     """cycle_speed : C of eq. 3.1 (period 2 / C s).
     undulation_max : heading amplitude Phi1 at undulation weight 1, radians.
     swing_height : highest lift of a swinging foot, metres.
-    legs : the leg controller, 'ik' or 'fk'.
+    legs : the leg controller, a name of ``mukade.sim.controllers.CONTROLLERS`` ('ik', 'fk',
+    'physics').
     body_phase : radians by which the undulation (eq. 3.5) runs ahead of the legs' phase
     (eq. 3.2): the heading is ``Phi1 sin(theta + body_phase)``; 0 is the thesis' gait.
     leg_waves : FK only: leg waves along the body from head to tail (negative: tail to head),

@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .controllers import CONTROLLERS
+
 #: the version of the file's layout (``schema_version`` in ``trajectory.npz``): raised when an
 #: array is renamed, removed or changes meaning; docs/trajectory.md describes this version
 SCHEMA_VERSION = 1
@@ -25,8 +27,6 @@ MAX_BYTES = 2 << 30
 #: legs have (a run without any), and the world's (a run on the straight, flat track)
 OPTIONAL = ("legs", "foot_force", "joint_target", "mass", "positive_work", "world",
             "ground_grid")
-#: the leg controllers a trajectory's ``legs`` names
-CONTROLLERS = ("ik", "fk", "physics")
 #: per-model dimensions stored beside the arrays (each an (M,) array of that name)
 DIMENSION_KEYS = ("segments", "segment_spacing", "segment_length", "segment_width", "hip_offset",
                   "leg_reach", "body_height", "coxa_length", "femur_length", "tibia_length")

@@ -13,6 +13,7 @@ from typing import Any
 
 from mukade.files import json_safe
 from mukade.sim import stability
+from mukade.sim.controllers import CONTROLLERS, reads
 from mukade.sim.course import Course
 from mukade.sim.model import MATCH_IK, PYRAMID_FRICTION, FKSettings, IKSettings, ModelSpec
 from mukade.sim.posture import swing_problem
@@ -136,7 +137,7 @@ class Job:
     @property
     def has_physics(self) -> bool:
         """Whether any of its models has physics legs (each of its runs takes seconds)."""
-        return any(m.gait.legs == "physics" for m in self.models)
+        return any(reads(m.gait.legs, "physics") for m in self.models)
 
     def sweep_models(self) -> list[ModelEntry]:
         """One model per combination of the sweep, in the order of the sweep's table."""
@@ -423,17 +424,9 @@ def course_problem(job: Job, gait: Gait) -> str | None:
 
 
 def _course_problem(gait: Gait) -> tuple[str, str] | None:
-    """Why a model cannot follow a course (the key and the words), or None: FK legs turn by
-    their strides, which needs the feet to settle the body's yaw (physics legs, whose body
-    has mass, turn by the same strides whatever ``balance`` says)."""
-    if gait.legs == "fk" and gait.balance != "force_torque":
-        return ("gait.balance", f'FK legs with balance "{gait.balance}" on a course: their '
-                'feet do not turn the body, so they cannot steer; expected balance = '
-                '"force_torque"')
-    if gait.legs in ("fk", "physics") and gait.right_stride != 1.0:
-        return ("gait.right_stride", f"{gait.right_stride:g} on a course, where the steering "
-                "sets each side's stride; expected 1")
-    return None
+    """Why a model cannot follow a course (the key and the words), or None: its controller's
+    rule (:attr:`mukade.sim.controllers.Controller.course_problem`)."""
+    return CONTROLLERS[gait.legs].course_problem(gait.settings())
 
 
 def _model_checks(job: Job, problems: Problems) -> None:
@@ -490,26 +483,19 @@ def leg_problem(gait: Gait, body: Body) -> str | None:
     """Why a model's legs cannot stand (and, FK legs, swing), or None."""
     dims = body.dimensions()
     why = dims.reach_problem(gait.swing_height)
-    if why is None and gait.legs in ("fk", "physics"):
+    if why is None and CONTROLLERS[gait.legs].prescribed:
         why = swing_problem(dims, gait.swing_height)
     return why
 
 
 def gait_problem(gait: Gait) -> str | None:
-    """Why a model's gait settings do not go together, or None: a shortened stride and a
-    direct wave need FK or physics legs; a direct wave counts its leg waves positive. Each
-    message begins with the key it is about."""
-    if gait.legs == "ik" and gait.right_stride != 1.0:
-        return (f"right_stride {gait.right_stride:g} with IK legs, whose feet stand on the "
-                "head's footholds; expected 1, or legs = \"fk\"")
-    if gait.legs == "ik" and gait.wave_direction == "direct":
-        return ("wave_direction \"direct\" with IK legs, whose followers step on the head's "
-                "footholds, so that their wave runs head to tail; expected \"retrograde\", or "
-                "legs = \"fk\" or \"physics\"")
-    if gait.legs == "ik" and gait.duty_factor != 0.5:
-        return (f"duty_factor {gait.duty_factor:g} with IK legs, whose head pivots on one "
-                "stance foot at a time (eq. 3.6), so that each foot is down half the cycle; "
-                'expected 0.5, or legs = "fk" or "physics"')
+    """Why a model's gait settings do not go together, or None: its controller's rules
+    (:attr:`mukade.sim.controllers.Controller.gait_problem`; IK legs need equal strides, a
+    retrograde wave and a duty factor of a half), and a direct wave counts its leg waves
+    positive. Each message begins with the key it is about."""
+    why = CONTROLLERS[gait.legs].gait_problem(gait.settings())
+    if why:
+        return why
     if gait.wave_direction == "direct" and gait.leg_waves != MATCH_IK and gait.leg_waves < 0:
         return (f"leg_waves {gait.leg_waves:g} with wave_direction \"direct\", which sets the "
                 "direction itself; expected a positive number of waves")
@@ -522,7 +508,7 @@ def physics_problem(job: Job, model: ModelEntry) -> tuple[str, str] | None:
     (docs/method.md has the figures), and its integrator needs gains, dampings and a step
     that go together (:mod:`mukade.sim.stability`)."""
     p = model.physics
-    if model.gait.legs != "physics":
+    if not reads(model.gait.legs, "physics"):
         return None
     if p.cone == "pyramidal" and p.friction > PYRAMID_FRICTION:
         return "friction", (f"friction {p.friction:g} with the pyramidal cone, which holds "

@@ -14,6 +14,7 @@ from typing import Any
 from mukade.render.backend import AUTO, VARIANTS
 from mukade.render.image import SAMPLING, ImageSpec, image_problems
 from mukade.render.video import X264_PRESETS
+from mukade.sim.controllers import names as controller_names
 from mukade.sim.course import PATHS, PathSpec
 from mukade.sim.model import (
     BALANCES,
@@ -21,7 +22,6 @@ from mukade.sim.model import (
     CONES,
     DUTY_FACTORS,
     FRICTIONS,
-    LEG_CONTROLLERS,
     MATCH_IK,
     MIN_FRICTION,
     WAVE_DIRECTIONS,
@@ -115,7 +115,7 @@ class Gait:
     undulation_max_deg: float = num(90.0, lo=0, hi=180, hi_open=True, unit="degrees",
                                     doc="heading amplitude Phi1 at undulation weight 1")
     swing_height: float = num(0.2, lo=0, hi=5, unit="m", doc="highest lift of a swinging foot")
-    legs: str = choice("ik", LEG_CONTROLLERS,
+    legs: str = choice("ik", controller_names(),
                        doc="the leg controller: `ik`, the thesis' method (feet on footholds by "
                        "inverse kinematics, followers on the head's path); `fk`, its future "
                        "work (joint angles prescribed by the phase, the body carried by the "

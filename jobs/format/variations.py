@@ -15,6 +15,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from mukade.sim import fk
+from mukade.sim.controllers import CONTROLLERS, names
 from mukade.sim.model import BALANCES, CONES, FRICTIONS, MATCH_IK, WAVE_DIRECTIONS
 
 from .job import (
@@ -71,22 +72,29 @@ def _coarse(fine: Callable[[Job], tuple], *values) -> Callable[[Job], tuple]:
 
 
 def _other_legs(job: Job) -> tuple:
-    """The legs a job's models do not have: IK or FK; with physics legs, both."""
+    """The kinematic legs (without mass) a job's models do not have; with legs that have
+    mass, all of them."""
     own = {m.gait.legs for m in job.models}
-    return tuple(x for x in ("ik", "fk") if x not in own or "physics" in own)
+    massive = any(CONTROLLERS[x].has_mass for x in own)
+    return tuple(x for x in names(lambda c: not c.has_mass) if x not in own or massive)
 
 
-BOTH, FK_ONLY = ("ik", "fk"), ("fk",)
-ALL, DRIVEN, PHYSICS = ("ik", "fk", "physics"), ("fk", "physics"), ("physics",)
+#: which controllers a setting applies to: all; those that read [ik], [fk] or [physics];
+#: those whose angles are prescribed (their lag is gait.leg_waves); those whose body is a
+#: chain carried by the feet's friction (gait.friction, gait.balance)
+ALL, IK, FK, PHYSICS = (names(), names(lambda c: "ik" in c.sections),
+                        names(lambda c: "fk" in c.sections),
+                        names(lambda c: "physics" in c.sections))
+DRIVEN, CHAIN = names(lambda c: c.prescribed), names(lambda c: c.chain)
 #: every setting varied, with its range (docs/science.md explains the choice); physics legs
 #: get a coarser grid of the shared ones (:func:`_coarse`)
 SETTINGS = (
     Setting("job.fps", "numerical", ALL, "value",
             _coarse(_fixed(15, 20, 24, 60, 120, 240), 24, 60)),
-    Setting("fk.step", "numerical", FK_ONLY, "value",
+    Setting("fk.step", "numerical", FK, "value",
             _fixed(*(round(math.pi / d, 10) for d in (8, 16, 64, 128)))),
-    Setting("fk.smoothing", "numerical", FK_ONLY, "factor", _fixed(0.3, 0.5, 2.0, 3.0)),
-    Setting("ik.tolerance", "numerical", ("ik",), "value", _fixed(1e-8, 1e-7, 1e-5, 1e-4)),
+    Setting("fk.smoothing", "numerical", FK, "factor", _fixed(0.3, 0.5, 2.0, 3.0)),
+    Setting("ik.tolerance", "numerical", IK, "value", _fixed(1e-8, 1e-7, 1e-5, 1e-4)),
     Setting("physics.timestep", "numerical", PHYSICS, "value", _fixed(0.0005, 0.002)),
     Setting("gait.swing_height", "model", ALL, "value",
             _coarse(_grid(0.05, 0.4, 0.05), 0.1, 0.3)),
@@ -112,9 +120,9 @@ SETTINGS = (
     Setting("physics.leg_damping", "model", PHYSICS, "factor", _fixed(0.5, 2.0)),
     Setting("physics.body_gain", "model", PHYSICS, "factor", _fixed(0.5, 2.0)),
     Setting("gait.legs", "choice", ALL, "value", _other_legs),
-    Setting("gait.friction", "choice", FK_ONLY, "value",
+    Setting("gait.friction", "choice", CHAIN, "value",
             _other("gait.friction", FRICTIONS)),
-    Setting("gait.balance", "choice", FK_ONLY, "value",
+    Setting("gait.balance", "choice", CHAIN, "value",
             _other("gait.balance", BALANCES)),
     Setting("gait.leg_waves", "choice", DRIVEN, "value", _fixed(1.0, 2.0),
             label="gait.leg_waves, one for all"),
@@ -209,25 +217,20 @@ def _physics_words(job: Job, model) -> str | None:
 def legs_of(job: Job) -> str:
     """The job's legs in words, with what its FK legs' lag comes from and its physics legs'
     friction and body."""
-    kinds = sorted({m.gait.legs for m in job.models})
     words = []
-    for kind in kinds:
-        if kind == "ik":
-            words.append("IK legs")
-            continue
-        if kind == "physics":
-            mine = [m.physics for m in job.models if m.gait.legs == "physics"]
-            mu = "/".join(f"{x:g}" for x in sorted({p.friction for p in mine}))
-            body = "/".join(sorted({p.body for p in mine}))
-            words.append(f"physics legs (mu {mu}, {body} body)")
-            continue
-        mine = [m for m in job.models if m.gait.legs == "fk"]
-        lag = {m.gait.leg_waves for m in mine}
-        friction = {m.gait.friction for m in mine}
-        balance = {m.gait.balance for m in mine}
-        words.append(f"FK legs ({'/'.join(sorted(friction))} friction, "
-                     f"{'/'.join(sorted(balance))} balance, leg waves "
-                     f"{'/'.join(str(x) if x == MATCH_IK else f'{x:g}' for x in lag)})")
+    for kind in sorted({m.gait.legs for m in job.models}):
+        controller, mine = CONTROLLERS[kind], [m for m in job.models if m.gait.legs == kind]
+        details = []
+        if controller.has_mass:
+            mu = "/".join(f"{x:g}" for x in sorted({m.physics.friction for m in mine}))
+            details += [f"mu {mu}", f"{'/'.join(sorted({m.physics.body for m in mine}))} body"]
+        if controller.chain:
+            lag = sorted({str(x) if x == MATCH_IK else f"{x:g}" for x in
+                          (m.gait.leg_waves for m in mine)})
+            details += [f"{'/'.join(sorted({m.gait.friction for m in mine}))} friction",
+                        f"{'/'.join(sorted({m.gait.balance for m in mine}))} balance",
+                        f"leg waves {'/'.join(lag)}"]
+        words.append(controller.words + (f" ({', '.join(details)})" if details else ""))
     return " and ".join(words)
 
 
@@ -237,7 +240,7 @@ def fk_leg_words(job: Job) -> dict[str, str]:
     head), and its duty factor where it is not the thesis' 0.5."""
     out = {}
     for m, spec in zip(job.models, job.model_specs()):
-        if m.gait.legs == "ik":
+        if not CONTROLLERS[m.gait.legs].prescribed:
             continue
         waves = fk.segment_lag(spec) * spec.dims.segments / (2 * math.pi)
         out[m.label] = (f"{waves:.3g} ({MATCH_IK})" if m.gait.leg_waves == MATCH_IK

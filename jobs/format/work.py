@@ -23,6 +23,7 @@ import math
 from dataclasses import dataclass, fields
 
 from mukade.errors import bad_input
+from mukade.sim.controllers import reads
 from mukade.sim.course import SAMPLES_PER_METRE, SAMPLES_PER_SPAN
 
 from .schema import Problems
@@ -70,7 +71,7 @@ def _model(job, m, duration: float, fps: int) -> Work:
     cycles = duration * m.gait.cycle_speed / 2.0
     falls = math.ceil(cycles) + 1                  # one a foot a cycle, and the first
     physics = 0
-    if m.gait.legs == "physics":
+    if reads(m.gait.legs, "physics"):
         substeps = max(1, math.ceil(1.0 / (fps * (m.physics or job.physics).timestep) - 1e-9))
         physics = n * frames * substeps
     return Work(physics=physics, footfalls=max(n - 1, 0) * 2 * falls * falls)

@@ -31,6 +31,7 @@ from mukade.report.paper import (
     method_figures,
     paper_table,
 )
+from mukade.sim.controllers import names
 
 from .pictures import frame_name, still_frame
 from .run import RunResult, execute
@@ -149,7 +150,7 @@ def _write_tables(out: OutputDir, folder: Path, overrides, options: RunOptions, 
     index = []
     for name, number in TABLES.items():
         found, links = {}, {}
-        for legs in ("ik", "fk"):
+        for legs in names(lambda c: not c.has_mass):      # physics: minutes a verification
             extra = list(STILLS_ONLY) + [f"gait.legs={legs}"] + list(overrides)
             job = load_job(resolve_job_path(f"paper/{name}"), extra, stills=False)
             where = f"runs/{name}-robustness-{legs}"

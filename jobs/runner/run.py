@@ -26,6 +26,7 @@ from mukade.jobs.format.variations import fk_leg_words, trials
 from mukade.jobs.format.work import check_trials
 from mukade.report.biology import biology_markdown
 from mukade.report.tables import distances_csv, distances_markdown
+from mukade.sim.controllers import reads
 from mukade.sim.simulate import sample_times, simulate
 from mukade.sim.trajectory import Trajectory
 
@@ -144,7 +145,7 @@ def physics_models(job: Job) -> list[tuple[str, object]]:
     """(file, model) of each model with physics legs: its MJCF goes to
     ``physics/NN_label.xml`` (NN its place in the job; the label's spaces as '_')."""
     return [(f"physics/{i:02d}_{spec.label.replace(' ', '_')}.xml", spec)
-            for i, spec in enumerate(job.model_specs()) if spec.gait.legs == "physics"]
+            for i, spec in enumerate(job.model_specs()) if reads(spec.gait.legs, "physics")]
 
 
 def _plots(out: OutputDir, traj: Trajectory, job: Job):

@@ -20,6 +20,7 @@ from mukade.jobs.format.job import Job
 from mukade.jobs.format.schema import setting_text
 from mukade.jobs.format.spec import SWEEP_CHUNK
 from mukade.report.sweep import fixed_words, offset_markdown, settings_markdown, sweep_csv
+from mukade.sim.controllers import CONTROLLERS
 from mukade.sim.simulate import sample_times, simulate
 
 #: models per chunk of work handed to a worker (the job format bounds a chunk's memory)
@@ -86,11 +87,11 @@ def subtitles(job: Job, variations: list[dict]) -> list[str]:
     then the other varied settings."""
     out = []
     for variation in variations:
-        kind = variation.get("gait.legs", job.gait.legs)
+        kind = CONTROLLERS[variation.get("gait.legs", job.gait.legs)]
         friction = variation.get("gait.friction", job.gait.friction)
-        legs = (f", FK legs ({friction} friction)" if kind == "fk"
-                else ", IK legs" if "gait.legs" in variation else "")
-        said = {"gait.legs", "gait.friction"} if kind == "fk" else {"gait.legs"}
+        legs = (f", {kind.words} ({friction} friction)" if kind.chain
+                else f", {kind.words}" if "gait.legs" in variation else "")
+        said = {"gait.legs", "gait.friction"} if kind.chain else {"gait.legs"}
         caption = ", ".join(f"{p} = {setting_text(x)}" for p, x in variation.items()
                             if p not in said)
         out.append(legs + (f" ({caption})" if caption else ""))

@@ -206,3 +206,46 @@ def test_python_dash_m_runs_the_command_line(tmp_path):
     res = subprocess.run([sys.executable, "-m", "mukade", "--version"], cwd=tmp_path,
                          capture_output=True, text=True)
     assert res.returncode == 0 and res.stdout.startswith("mukade ")
+
+
+#: the leg controllers' names, and the branches on them that stay above sim/, each with why
+CONTROLLER_NAMES = {"ik", "fk", "physics"}
+NAME_BRANCHES = {
+    "mukade.analysis.metrics.controller": "a trajectory of an earlier mukade stored no `legs`; "
+                                          "its IK and FK rows are told apart by the residual",
+}
+
+
+def _names_a_controller(node) -> bool:
+    if isinstance(node, ast.Constant):
+        return node.value in CONTROLLER_NAMES
+    if isinstance(node, (ast.Tuple, ast.List, ast.Set)):
+        return any(_names_a_controller(e) for e in node.elts)
+    return False
+
+
+def _is_legs(node) -> bool:
+    return (isinstance(node, ast.Attribute) and node.attr == "legs") or (
+        isinstance(node, ast.Name) and node.id in ("legs", "kind"))
+
+
+def test_nothing_above_sim_branches_on_a_controller_name():
+    """Above sim/, a controller is asked through sim/controllers.py's registry: no comparison
+    of a model's legs with a controller's name, and no table of names looked up by legs."""
+    found = []
+    for name, path in modules().items():
+        if within(name, "mukade.sim"):
+            continue
+        tree = ast.parse(path.read_text())
+        for fn in ast.walk(tree):
+            if not isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                continue
+            for node in ast.walk(fn):
+                operands = ([node.left, *node.comparators] if isinstance(node, ast.Compare)
+                            else [])
+                branch = (any(map(_names_a_controller, operands)) and any(map(_is_legs, operands)))
+                lookup = (isinstance(node, ast.Subscript) and isinstance(node.value, ast.Dict)
+                          and any(_names_a_controller(k) for k in node.value.keys if k))
+                if (branch or lookup) and f"{name}.{fn.name}" not in NAME_BRANCHES:
+                    found.append(f"{name}.{fn.name}, line {node.lineno}")
+    assert not found, "\n".join(found)

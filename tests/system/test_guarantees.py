@@ -398,7 +398,7 @@ def test_the_work_limits_count_the_real_work(tiny_job, tmp_path):
 def test_footfall_errors_hold_memory_linear_in_the_footfalls():
     import tracemalloc
 
-    from mukade.analysis.metrics import _nearest
+    from mukade.analysis.contacts import _nearest
     rng = np.random.default_rng(3)
     small = rng.normal(size=(6, 2, 50, 2))
     small[rng.random((6, 2, 50)) < 0.2] = np.nan
