@@ -6,35 +6,49 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field, fields
 
 from .gait import SineGait
 from .world import World
 
 
+def setting(default, unit: str, doc: str):
+    """A setting's default, unit and meaning: the one home of all three. The job format's key
+    of the same name shows them (``mukade.jobs.format.spec``, docs/jobs.md)."""
+    return field(default=default, metadata={"unit": unit, "doc": doc})
+
+
+def about(cls, name: str) -> tuple[object, str, str]:
+    """(default, unit, doc) of setting ``name`` of a settings dataclass ``cls``."""
+    f = {f.name: f for f in fields(cls)}[name]
+    return f.default, f.metadata["unit"], f.metadata["doc"]
+
+
 @dataclass(frozen=True)
 class Dimensions:
-    """Body and leg dimensions of one model, metres.
+    """Body and leg dimensions of one model, metres (segment 0 is the head). Each field's
+    unit and meaning are its :func:`setting`'s, which the job format's ``[body]`` shows."""
 
-    segments : number of leg-bearing segments N (the head segment is segment 0).
-    segment_spacing : arc length along the head's path between consecutive segment centres.
-    segment_length, segment_width : size of a segment's body (used for meshes).
-    hip_offset : lateral distance from a segment's centre to each leg root (hip).
-    leg_reach : horizontal distance from hip to foot tip, the thesis' leg length l (eq. 3.3).
-    body_height : height of segment centres and hips above the ground.
-    coxa_length, femur_length, tibia_length : bones of L0, L1, L2 from the hip outwards.
-    """
-
-    segments: int = 21
-    segment_spacing: float = 0.5
-    segment_length: float = 0.46
-    segment_width: float = 0.8
-    hip_offset: float = 0.45
-    leg_reach: float = 1.0
-    body_height: float = 0.3
-    coxa_length: float = 0.2
-    femur_length: float = 0.5
-    tibia_length: float = 0.55
+    segments: int = setting(
+        21, "", "leg-bearing segments N, the head segment first")
+    segment_spacing: float = setting(
+        0.5, "m", "distance between neighbouring segment centres along the path")
+    segment_length: float = setting(
+        0.46, "m", "length of a segment's body")
+    segment_width: float = setting(
+        0.8, "m", "width of a segment's body")
+    hip_offset: float = setting(
+        0.45, "m", "lateral distance from a segment's centre to each hip")
+    leg_reach: float = setting(
+        1.0, "m", "horizontal hip-to-foot distance, the thesis' leg length l")
+    body_height: float = setting(
+        0.3, "m", "height of the segment centres and hips")
+    coxa_length: float = setting(
+        0.2, "m", "bone of L0 (yaw)")
+    femur_length: float = setting(
+        0.5, "m", "bone of L1 (pitch)")
+    tibia_length: float = setting(
+        0.55, "m", "bone of L2 (pitch), ends at the foot tip")
 
     def reach_problem(self, swing_height: float) -> str | None:
         """Why the legs cannot reach the ground or their swing height, or None if they can."""
@@ -80,54 +94,75 @@ DUTY_FACTORS = (0.5, 0.85)
 
 @dataclass(frozen=True)
 class GaitSettings:
-    """cycle_speed : C of eq. 3.1 (period 2 / C s).
-    undulation_max : heading amplitude Phi1 at undulation weight 1, radians.
-    swing_height : highest lift of a swinging foot, metres.
-    legs : the leg controller, a name of ``mukade.sim.controllers.CONTROLLERS`` ('ik', 'fk',
-    'physics').
-    body_phase : radians by which the undulation (eq. 3.5) runs ahead of the legs' phase
-    (eq. 3.2): the heading is ``Phi1 sin(theta + body_phase)``; 0 is the thesis' gait.
-    leg_waves : FK only: leg waves along the body from head to tail (negative: tail to head),
-    or ``MATCH_IK``: the IK controller's lag on average (see ``mukade.sim.fk``).
-    friction : FK only: 'dry' or 'viscous' friction where a stance foot slips.
-    balance : FK only: 'force' (the feet move the body, eq. 3.5 turns it) or 'force_torque'
-    (the feet move and turn it).
-    right_stride : FK only: the right legs' stride as a fraction of the left legs' (1: the
-    thesis' symmetric gait; less turns the body to the right under 'force_torque').
-    wave_direction : FK and physics only: 'retrograde' (the leg wave runs head to tail, as
-    ``leg_waves`` says) or 'direct' (the same lag the other way: tail to head).
-    duty_factor : FK and physics only: the fraction of its cycle each leg is down (0.5: the
-    thesis' gait, one foot of a segment down at a time; more, a millipede's slower stroke and
-    quicker return, ``mukade.sim.gait.duty_phases``).
-    """
+    """How a model walks: its gait, its leg controller and what the controller takes. Each
+    field's unit and meaning are its :func:`setting`'s, which the job format's ``[gait]``
+    shows (``undulation_max`` in radians; the job's ``undulation_max_deg`` in degrees)."""
 
-    cycle_speed: float = 2.0
-    undulation_max: float = math.pi / 2
-    swing_height: float = 0.2
-    legs: str = "ik"
-    body_phase: float = 0.0
-    leg_waves: float | str = MATCH_IK
-    friction: str = "dry"
-    balance: str = "force"
-    right_stride: float = 1.0
-    wave_direction: str = "retrograde"
-    duty_factor: float = 0.5
+    cycle_speed: float = setting(
+        2.0, "1/s", "C in `theta = C T pi` (eq. 3.1); the period is `2 / C` seconds")
+    undulation_max: float = setting(
+        math.pi / 2, "radians", "heading amplitude Phi1 at undulation weight 1")
+    swing_height: float = setting(
+        0.2, "m", "highest lift of a swinging foot")
+    legs: str = setting(
+        "ik", "", "the leg controller: `ik`, the thesis' method (feet on footholds by inverse "
+        "kinematics, followers on the head's path); `fk`, its future work (joint angles "
+        "prescribed by the phase, the body carried by the feet, which may slip); `physics`, "
+        "the FK angles as servo targets on a body with mass and contact (MuJoCo, `[physics]`); "
+        "docs/method.md explains them")
+    body_phase: float = setting(
+        0.0, "radians", "how far the undulation's phase runs ahead of the legs': the heading "
+        "is `Phi1 sin(theta + body_phase)` (eq. 3.5), the legs follow `sin(theta)` (eq. 3.2); "
+        "0 is the thesis' gait, whose body wave then leads the leg wave by about pi/2 "
+        "(biology.md)")
+    leg_waves: float | str = setting(
+        MATCH_IK, "", "`fk` only: leg waves along the body, head to tail (negative: tail to "
+        "head), which set the phase lag between neighbouring segments; `match_ik`: the lag the "
+        "IK controller's followers have on average for this mix (the tables give the number it "
+        "came to)")
+    friction: str = setting(
+        "dry", "", "`fk` only: friction where a stance foot slips; `dry` (Coulomb): the body "
+        "moves where the least sliding is needed; `viscous`: at the mean of what its legs push "
+        "for")
+    balance: str = setting(
+        "force", "", "`fk` only: what the stance feet settle; `force`: the body's velocity "
+        "(its yaw is eq. 3.5's); `force_torque`: its velocity and its yaw rate, so any turn or "
+        "drift of the heading comes from the feet")
+    right_stride: float = setting(
+        1.0, "", "`fk` only: the right legs' stride as a fraction of the left legs' (1: "
+        "symmetric); below 1 a body under `force_torque` turns right")
+    wave_direction: str = setting(
+        "retrograde", "", "`fk` and `physics` only: which way the leg wave travels; "
+        "`retrograde`, head to tail (the centipede's and the thesis'); `direct`, tail to head "
+        "(the millipede's), the same lag the other way. IK legs cannot: their followers step "
+        "on the head's footholds, so their wave always runs head to tail")
+    duty_factor: float = setting(
+        0.5, "", "`fk` and `physics` only: the fraction of its cycle each leg is down; 0.5 is "
+        "the thesis' gait (one foot of a segment down at a time); more gives a millipede's "
+        "slow stroke and quick return, both feet of a segment down much of the time. IK legs "
+        "cannot: the thesis' head pivots on one stance foot at a time")
 
 
 @dataclass(frozen=True)
 class IKSettings:
-    iterations: int = 64
-    tolerance: float = 1e-6
+    """The IK controller's CCD (``mukade.sim.ik``), the job format's ``[ik]``."""
+
+    iterations: int = setting(
+        64, "", "most CCD sweeps per leg and sample")
+    tolerance: float = setting(
+        1e-6, "m", "a leg is solved when its tip is this close to the target")
 
 
 @dataclass(frozen=True)
 class FKSettings:
-    """The FK body's integration: ``step``, the longest step of the head's phase (radians);
-    ``smoothing``, dry friction's regularisation (leg reach per radian of phase, see
-    ``mukade.sim.fk``)."""
+    """The FK body's integration (``mukade.sim.fk``), the job format's ``[fk]``."""
 
-    step: float = math.pi / 32
-    smoothing: float = 0.01
+    step: float = setting(
+        math.pi / 32, "radians", "`fk` legs: the longest step of the body's integration, in "
+        "the head's phase")
+    smoothing: float = setting(
+        0.01, "", "`fk` legs, dry friction: a slip slower than this (leg reach per radian of "
+        "phase) is opposed less than fully, which makes the balance unique")
 
 
 #: the lowest friction coefficient of the physics legs' feet: the slipperiest pairs of real
@@ -137,28 +172,37 @@ MIN_FRICTION = 0.01
 
 @dataclass(frozen=True)
 class PhysicsSettings:
-    """friction : Coulomb friction coefficient mu of the feet on the ground.
-    timestep : the longest physics step, seconds (the step is a whole fraction of a frame).
-    density : of segments and bones, kg/m^3 (water: 1000).
-    gravity : m/s^2.
-    leg_gain, leg_damping : each leg joint's servo gain (N m/rad) and damping (N m s/rad).
-    body : 'driven' or 'passive' inter-segment yaw joints.
-    body_gain : the driven yaw joints' servo gain (N m/rad).
-    body_stiffness, body_damping : a passive yaw joint's spring (N m/rad) and damper.
-    cone : MuJoCo's friction cone, 'pyramidal' or 'elliptic'.
-    """
+    """The physics legs' MuJoCo body (``mukade.sim.physics``), the job format's
+    ``[physics]``."""
 
-    friction: float = 0.6
-    timestep: float = 0.001
-    density: float = 1000.0
-    gravity: float = 9.81
-    leg_gain: float = 5.0e4
-    leg_damping: float = 500.0
-    body: str = "driven"
-    body_gain: float = 5.0e6
-    body_stiffness: float = 2.0e4
-    body_damping: float = 2.0e4
-    cone: str = "pyramidal"
+    friction: float = setting(
+        0.6, "", "`physics` legs: Coulomb friction coefficient mu of feet on ground (the "
+        "slipperiest real pairs, wet ice or PTFE, have 0.01 to 0.05; below 1e-4 MuJoCo's "
+        "pyramidal cone degenerates and the body collapses, measured)")
+    timestep: float = setting(
+        0.001, "s", "`physics` legs: the longest physics step (the step is a whole fraction of "
+        "a frame)")
+    density: float = setting(
+        1000.0, "kg/m^3", "`physics` legs: of the segments and the bones (water: 1000)")
+    gravity: float = setting(
+        9.81, "m/s^2", "`physics` legs: gravity")
+    leg_gain: float = setting(
+        5.0e4, "N m/rad", "`physics` legs: each leg joint's servo gain")
+    leg_damping: float = setting(
+        500.0, "N m s/rad", "`physics` legs: each leg joint's damping (the servo's command "
+        "leads its target by damping / gain times its rate)")
+    body: str = setting(
+        "driven", "", "`physics` legs: `driven`, servos drive the yaw joints between segments "
+        "to eq. 3.5's heading differences; `passive`, a spring and a damper hold them straight")
+    body_gain: float = setting(
+        5.0e6, "N m/rad", "`physics` legs, `driven` body: the yaw joints' servo gain")
+    body_stiffness: float = setting(
+        2.0e4, "N m/rad", "`physics` legs, `passive` body: the yaw joints' spring")
+    body_damping: float = setting(
+        2.0e4, "N m s/rad", "`physics` legs: the yaw joints' damping")
+    cone: str = setting(
+        "pyramidal", "", "`physics` legs: MuJoCo's friction cone, `pyramidal` (its default; "
+        "friction at most 3) or `elliptic` (the exact Coulomb cone; slower)")
 
 
 @dataclass(frozen=True)

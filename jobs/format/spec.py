@@ -8,7 +8,7 @@ key tables of docs/jobs.md are generated from them (``make docs``).
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 from typing import Any
 
 from mukade.render.backend import AUTO, VARIANTS
@@ -28,7 +28,9 @@ from mukade.sim.model import (
     Dimensions,
     FKSettings,
     GaitSettings,
+    IKSettings,
     PhysicsSettings,
+    about,
 )
 from mukade.sim.terrain import GROUNDS, GroundSpec
 
@@ -108,66 +110,45 @@ class JobInfo:
         return int(round(self.duration * self.fps))
 
 
+def _sim(cls, name: str, **override) -> dict:
+    """A key's default, unit and doc from the simulator's dataclass ``cls``, their one home
+    (:func:`mukade.sim.model.setting`); ``override`` replaces them where the job's key differs
+    (another unit), ``unit=None`` leaves the unit out (a kind that has none)."""
+    default, unit, doc = about(cls, name)
+    out = {"default": default, "unit": unit, "doc": doc, **override}
+    if not out["unit"]:
+        del out["unit"]
+    return out
+
+
+_G = GaitSettings()
+
+
 @dataclass(frozen=True)
 class Gait:
-    cycle_speed: float = num(2.0, lo=0, hi=50, lo_open=True, unit="1/s",
-                             doc="C in `theta = C T pi` (eq. 3.1); the period is `2 / C` seconds")
-    undulation_max_deg: float = num(90.0, lo=0, hi=180, hi_open=True, unit="degrees",
-                                    doc="heading amplitude Phi1 at undulation weight 1")
-    swing_height: float = num(0.2, lo=0, hi=5, unit="m", doc="highest lift of a swinging foot")
-    legs: str = choice("ik", controller_names(),
-                       doc="the leg controller: `ik`, the thesis' method (feet on footholds by "
-                       "inverse kinematics, followers on the head's path); `fk`, its future "
-                       "work (joint angles prescribed by the phase, the body carried by the "
-                       "feet, which may slip); `physics`, the FK angles as servo targets on a "
-                       "body with mass and contact (MuJoCo, `[physics]`); docs/method.md "
-                       "explains them")
-    body_phase: float = num(0.0, lo=-2 * math.pi, hi=2 * math.pi, unit="radians",
-                            doc="how far the undulation's phase runs ahead of the legs': the "
-                            "heading is `Phi1 sin(theta + body_phase)` (eq. 3.5), the legs "
-                            "follow `sin(theta)` (eq. 3.2); 0 is the thesis' gait, whose body "
-                            "wave then leads the leg wave by about pi/2 (biology.md)")
-    leg_waves: float | str = num_or(MATCH_IK, (MATCH_IK,), lo=-50, hi=50,
-                                    doc="`fk` only: leg waves along the body, head to tail "
-                                    "(negative: tail to head), which set the phase lag between "
-                                    "neighbouring segments; `match_ik`: the lag the IK "
-                                    "controller's followers have on average for this mix "
-                                    "(the tables give the number it came to)")
-    friction: str = choice("dry", FRICTIONS,
-                           doc="`fk` only: friction where a stance foot slips; `dry` "
-                           "(Coulomb): the body moves where the least sliding is needed; "
-                           "`viscous`: at the mean of what its legs push for")
-    balance: str = choice("force", BALANCES,
-                          doc="`fk` only: what the stance feet settle; `force`: the body's "
-                          "velocity (its yaw is eq. 3.5's); `force_torque`: its velocity and "
-                          "its yaw rate, so any turn or drift of the heading comes from the "
-                          "feet")
-    right_stride: float = num(1.0, lo=0, hi=1, lo_open=True,
-                              doc="`fk` only: the right legs' stride as a fraction of the left "
-                              "legs' (1: symmetric); below 1 a body under `force_torque` "
-                              "turns right")
-    wave_direction: str = choice("retrograde", WAVE_DIRECTIONS,
-                                 doc="`fk` and `physics` only: which way the leg wave travels; "
-                                 "`retrograde`, head to tail (the centipede's and the thesis'); "
-                                 "`direct`, tail to head (the millipede's), the same lag the "
-                                 "other way. IK legs cannot: their followers step on the "
-                                 "head's footholds, so their wave always runs head to tail")
+    cycle_speed: float = num(**_sim(GaitSettings, "cycle_speed"), lo=0, hi=50, lo_open=True)
+    undulation_max_deg: float = num(**_sim(GaitSettings, "undulation_max",
+                                    default=math.degrees(_G.undulation_max), unit="degrees"),
+                                                         lo=0, hi=180, hi_open=True)
+    swing_height: float = num(**_sim(GaitSettings, "swing_height"), lo=0, hi=5)
+    legs: str = choice(**_sim(GaitSettings, "legs", unit=None), options=controller_names())
+    body_phase: float = num(**_sim(GaitSettings, "body_phase"), lo=-2 * math.pi, hi=2 * math.pi)
+    leg_waves: float | str = num_or(**_sim(GaitSettings, "leg_waves"), words=(MATCH_IK,), lo=-50,
+                                    hi=50)
+    friction: str = choice(**_sim(GaitSettings, "friction", unit=None), options=FRICTIONS)
+    balance: str = choice(**_sim(GaitSettings, "balance", unit=None), options=BALANCES)
+    right_stride: float = num(**_sim(GaitSettings, "right_stride"), lo=0, hi=1, lo_open=True)
+    wave_direction: str = choice(**_sim(GaitSettings, "wave_direction", unit=None),
+                                 options=WAVE_DIRECTIONS)
 
-    duty_factor: float = num(0.5, lo=DUTY_FACTORS[0], hi=DUTY_FACTORS[1],
-                             doc="`fk` and `physics` only: the fraction of its cycle each leg "
-                             "is down; 0.5 is the thesis' gait (one foot of a segment down at a "
-                             "time); more gives a millipede's slow stroke and quick return, "
-                             "both feet of a segment down much of the time. IK legs cannot: "
-                             "the thesis' head pivots on one stance foot at a time")
+    duty_factor: float = num(**_sim(GaitSettings, "duty_factor"), lo=DUTY_FACTORS[0],
+                             hi=DUTY_FACTORS[1])
 
     def settings(self) -> GaitSettings:
-        return GaitSettings(cycle_speed=self.cycle_speed,
-                            undulation_max=math.radians(self.undulation_max_deg),
-                            swing_height=self.swing_height, legs=self.legs,
-                            body_phase=self.body_phase, leg_waves=self.leg_waves,
-                            friction=self.friction, balance=self.balance,
-                            right_stride=self.right_stride,
-                            wave_direction=self.wave_direction, duty_factor=self.duty_factor)
+        """The simulator's gait: every key of the same name, and Phi1 in radians."""
+        keys = {f.name for f in fields(self)} - {"undulation_max_deg"}
+        return GaitSettings(undulation_max=math.radians(self.undulation_max_deg),
+                            **{k: getattr(self, k) for k in keys})
 
 
 _D = Dimensions()
@@ -175,25 +156,17 @@ _D = Dimensions()
 
 @dataclass(frozen=True)
 class Body:
-    segments: int = num(_D.segments, lo=1, hi=LIMITS["segments"], limit="segments", integer=True,
-                        doc="leg-bearing segments N, the head segment first")
-    segment_spacing: float = num(_D.segment_spacing, lo=0, hi=10, lo_open=True, unit="m",
-                                 doc="distance between neighbouring segment centres along the path")
-    segment_length: float = num(_D.segment_length, lo=0, hi=10, lo_open=True, unit="m",
-                                doc="length of a segment's body")
-    segment_width: float = num(_D.segment_width, lo=0, hi=10, lo_open=True, unit="m",
-                               doc="width of a segment's body")
-    hip_offset: float = num(_D.hip_offset, lo=0, hi=10, unit="m",
-                            doc="lateral distance from a segment's centre to each hip")
-    leg_reach: float = num(_D.leg_reach, lo=0, hi=10, lo_open=True, unit="m",
-                           doc="horizontal hip-to-foot distance, the thesis' leg length l")
-    body_height: float = num(_D.body_height, lo=0, hi=10, lo_open=True, unit="m",
-                             doc="height of the segment centres and hips")
-    coxa_length: float = num(_D.coxa_length, lo=0, hi=10, unit="m", doc="bone of L0 (yaw)")
-    femur_length: float = num(_D.femur_length, lo=0, hi=10, lo_open=True, unit="m",
-                              doc="bone of L1 (pitch)")
-    tibia_length: float = num(_D.tibia_length, lo=0, hi=10, lo_open=True, unit="m",
-                              doc="bone of L2 (pitch), ends at the foot tip")
+    segments: int = num(**_sim(Dimensions, "segments"), lo=1, hi=LIMITS["segments"],
+                        limit="segments", integer=True)
+    segment_spacing: float = num(**_sim(Dimensions, "segment_spacing"), lo=0, hi=10, lo_open=True)
+    segment_length: float = num(**_sim(Dimensions, "segment_length"), lo=0, hi=10, lo_open=True)
+    segment_width: float = num(**_sim(Dimensions, "segment_width"), lo=0, hi=10, lo_open=True)
+    hip_offset: float = num(**_sim(Dimensions, "hip_offset"), lo=0, hi=10)
+    leg_reach: float = num(**_sim(Dimensions, "leg_reach"), lo=0, hi=10, lo_open=True)
+    body_height: float = num(**_sim(Dimensions, "body_height"), lo=0, hi=10, lo_open=True)
+    coxa_length: float = num(**_sim(Dimensions, "coxa_length"), lo=0, hi=10)
+    femur_length: float = num(**_sim(Dimensions, "femur_length"), lo=0, hi=10, lo_open=True)
+    tibia_length: float = num(**_sim(Dimensions, "tibia_length"), lo=0, hi=10, lo_open=True)
 
     def dimensions(self) -> Dimensions:
         return Dimensions(**asdict(self))
@@ -201,10 +174,8 @@ class Body:
 
 @dataclass(frozen=True)
 class IK:
-    iterations: int = num(64, lo=1, hi=10_000, integer=True,
-                          doc="most CCD sweeps per leg and sample")
-    tolerance: float = num(1e-6, lo=0, hi=0.1, lo_open=True, unit="m",
-                           doc="a leg is solved when its tip is this close to the target")
+    iterations: int = num(**_sim(IKSettings, "iterations"), lo=1, hi=10_000, integer=True)
+    tolerance: float = num(**_sim(IKSettings, "tolerance"), lo=0, hi=0.1, lo_open=True)
 
 
 _F = FKSettings()
@@ -212,13 +183,8 @@ _F = FKSettings()
 
 @dataclass(frozen=True)
 class FK:
-    step: float = num(_F.step, lo=0, hi=math.pi / 4, lo_open=True, unit="radians",
-                      doc="`fk` legs: the longest step of the body's integration, in the head's "
-                      "phase")
-    smoothing: float = num(_F.smoothing, lo=0, hi=1, lo_open=True,
-                           doc="`fk` legs, dry friction: a slip slower than this (leg reach per "
-                           "radian of phase) is opposed less than fully, which makes the "
-                           "balance unique")
+    step: float = num(**_sim(FKSettings, "step"), lo=0, hi=math.pi / 4, lo_open=True)
+    smoothing: float = num(**_sim(FKSettings, "smoothing"), lo=0, hi=1, lo_open=True)
 
 
 _P = PhysicsSettings()
@@ -226,35 +192,17 @@ _P = PhysicsSettings()
 
 @dataclass(frozen=True)
 class Physics:
-    friction: float = num(_P.friction, lo=MIN_FRICTION, hi=10,
-                          doc="`physics` legs: Coulomb friction coefficient mu of feet on "
-                          "ground (the slipperiest real pairs, wet ice or PTFE, have 0.01 to "
-                          "0.05; below 1e-4 MuJoCo's pyramidal cone degenerates and the body "
-                          "collapses, measured)")
-    timestep: float = num(_P.timestep, lo=1e-5, hi=0.01, unit="s",
-                          doc="`physics` legs: the longest physics step (the step is a whole "
-                          "fraction of a frame)")
-    density: float = num(_P.density, lo=1, hi=20000, unit="kg/m^3",
-                         doc="`physics` legs: of the segments and the bones (water: 1000)")
-    gravity: float = num(_P.gravity, lo=0, hi=100, unit="m/s^2", doc="`physics` legs: gravity")
-    leg_gain: float = num(_P.leg_gain, lo=0, hi=1e9, lo_open=True, unit="N m/rad",
-                          doc="`physics` legs: each leg joint's servo gain")
-    leg_damping: float = num(_P.leg_damping, lo=0, hi=1e8, unit="N m s/rad",
-                             doc="`physics` legs: each leg joint's damping (the servo's command "
-                             "leads its target by damping / gain times its rate)")
-    body: str = choice(_P.body, BODIES,
-                       doc="`physics` legs: `driven`, servos drive the yaw joints between "
-                       "segments to eq. 3.5's heading differences; `passive`, a spring and a "
-                       "damper hold them straight")
-    body_gain: float = num(_P.body_gain, lo=0, hi=1e10, lo_open=True, unit="N m/rad",
-                           doc="`physics` legs, `driven` body: the yaw joints' servo gain")
-    body_stiffness: float = num(_P.body_stiffness, lo=0, hi=1e10, unit="N m/rad",
-                                doc="`physics` legs, `passive` body: the yaw joints' spring")
-    body_damping: float = num(_P.body_damping, lo=0, hi=1e9, unit="N m s/rad",
-                              doc="`physics` legs: the yaw joints' damping")
-    cone: str = choice(_P.cone, CONES,
-                       doc="`physics` legs: MuJoCo's friction cone, `pyramidal` (its default; "
-                       "friction at most 3) or `elliptic` (the exact Coulomb cone; slower)")
+    friction: float = num(**_sim(PhysicsSettings, "friction"), lo=MIN_FRICTION, hi=10)
+    timestep: float = num(**_sim(PhysicsSettings, "timestep"), lo=1e-5, hi=0.01)
+    density: float = num(**_sim(PhysicsSettings, "density"), lo=1, hi=20000)
+    gravity: float = num(**_sim(PhysicsSettings, "gravity"), lo=0, hi=100)
+    leg_gain: float = num(**_sim(PhysicsSettings, "leg_gain"), lo=0, hi=1e9, lo_open=True)
+    leg_damping: float = num(**_sim(PhysicsSettings, "leg_damping"), lo=0, hi=1e8)
+    body: str = choice(**_sim(PhysicsSettings, "body", unit=None), options=BODIES)
+    body_gain: float = num(**_sim(PhysicsSettings, "body_gain"), lo=0, hi=1e10, lo_open=True)
+    body_stiffness: float = num(**_sim(PhysicsSettings, "body_stiffness"), lo=0, hi=1e10)
+    body_damping: float = num(**_sim(PhysicsSettings, "body_damping"), lo=0, hi=1e9)
+    cone: str = choice(**_sim(PhysicsSettings, "cone", unit=None), options=CONES)
 
     def settings(self) -> PhysicsSettings:
         return PhysicsSettings(**asdict(self))

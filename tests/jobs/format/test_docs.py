@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+import dataclasses
+import math
+
 import pytest
 from helpers import ROOT
 
 from mukade.jobs.format import docs
 from mukade.jobs.format.job import section_keys
 from mukade.jobs.format.schema import keys_of
-from mukade.jobs.format.spec import Render
+from mukade.jobs.format.spec import FK, IK, Body, Gait, Physics, Render
+from mukade.sim.model import Dimensions, FKSettings, GaitSettings, IKSettings, PhysicsSettings
 
 JOBS_MD = ROOT / "docs" / "jobs.md"
 
@@ -55,3 +59,23 @@ def test_make_docs_check(tmp_path, text):
     assert docs.main([str(path), "--check"]) == 1
     assert docs.main([str(path)]) == 0 and path.read_text() == text
     assert docs.main([str(path), "--check"]) == 0
+
+
+@pytest.mark.parametrize("table, settings", [
+    (Gait, GaitSettings), (Body, Dimensions), (IK, IKSettings), (FK, FKSettings),
+    (Physics, PhysicsSettings)])
+def test_the_simulators_settings_are_the_one_home_of_defaults_and_docs(table, settings):
+    """Each key of [gait], [body], [ik], [fk] and [physics] takes its default, unit and doc
+    from the simulator's dataclass of the same settings (undulation_max_deg converts the
+    radians), and turns into it (Gait.settings and the others)."""
+    sim = {f.name: f for f in dataclasses.fields(settings)}
+    for name, f in keys_of(table).items():
+        own = sim["undulation_max" if name == "undulation_max_deg" else name]
+        kind = f.metadata["spec"]
+        assert kind.doc == own.metadata["doc"] and kind.doc, name
+        if name == "undulation_max_deg":
+            assert math.radians(f.default) == own.default
+            continue
+        assert f.default == own.default, name
+        assert getattr(kind, "unit", "") == own.metadata["unit"], name
+    assert set(keys_of(table)) - {"undulation_max_deg"} == set(sim) - {"undulation_max"}
