@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mukade.errors import MukadeError
+from mukade.names import truth_files
 from mukade.scene.frames import Scene
 from mukade.scene.keypoints import (
     PartIds,
@@ -246,18 +247,9 @@ def camera_record(camera) -> dict:
             "height": int(camera.height)}
 
 
-def truth_files(f: int, depth: bool) -> dict[str, str]:
-    """{what: file} of frame ``f``'s ground truth in a run's folder."""
-    files = {"record": f"annotations/frame_{f:05d}.json",
-             "parts": f"masks/part_{f:05d}.png", "instances": f"masks/instance_{f:05d}.png"}
-    if depth:
-        files["depth"] = f"depth/depth_{f:05d}.exr"
-    return files
-
-
 def truth_contents(truth: FrameTruth, depth: bool) -> dict[str, tuple[object, dict]]:
     """{what: (content, write_image's options)} of a frame's ground truth (as
-    :func:`truth_files` names them): its ID and depth images' pixels (H, W, 1), and its
+    :func:`mukade.names.truth_files` names them): its ID and depth images' pixels (H, W, 1), and its
     record's JSON bytes."""
     out: dict[str, tuple[object, dict]] = {
         "parts": (truth.parts[..., None], {}), "instances": (truth.instances[..., None], {}),

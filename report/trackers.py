@@ -16,25 +16,22 @@ from __future__ import annotations
 
 import io
 import json
-import os
-import shutil
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from mukade.errors import MukadeError
-from mukade.files import finish, json_safe, temporary_path
-from mukade.render.annotate import truth_files, truth_legend
+from mukade.files import json_safe
+from mukade.names import frame_path
 from mukade.scene.keypoints import keypoint_names, segments_of, skeleton
 
 #: the scorer's name in DeepLabCut's files
 SCORER = "mukade"
 #: the folder under ``dlc/labeled-data/`` (DeepLabCut names it after the video's stem)
 DLC_VIDEO = "video"
-
-
-def frame_file(f: int) -> str:
-    return f"frames/frame_{f:05d}.png"
+#: a DeepLabCut project's own files, under ``dlc/`` (its images are the run's frames)
+DLC_FILES = ("config.yaml", f"labeled-data/{DLC_VIDEO}/CollectedData_{SCORER}.csv")
 
 
 def plans(records: list[dict]) -> list[int]:
@@ -75,7 +72,7 @@ def coco(records: list[dict], title: str) -> dict:
     images, annotations = [], []
     for rec in records:
         image_id = rec["frame"] + 1
-        images.append({"id": image_id, "file_name": frame_file(rec["frame"]),
+        images.append({"id": image_id, "file_name": frame_path(rec["frame"]),
                        "width": rec["width"], "height": rec["height"], "frame": rec["frame"],
                        "time_s": rec["time_s"]})
         for model in rec["models"]:
@@ -140,7 +137,7 @@ def dlc_files(records: list[dict], task: str) -> dict[str, bytes]:
     rows = np.stack([np.stack([laid(model) for model in rec["models"]]) for rec in records])
     rows = rows.reshape(len(records), -1)
     index = pd.MultiIndex.from_tuples(
-        [("labeled-data", DLC_VIDEO, Path(frame_file(rec["frame"])).name) for rec in records])
+        [("labeled-data", DLC_VIDEO, Path(frame_path(rec["frame"])).name) for rec in records])
     text = io.StringIO()
     pd.DataFrame(rows, index=index, columns=columns).to_csv(text)
     names = [[parts[a], parts[b]] for a, b in skeleton(largest)]
@@ -158,26 +155,27 @@ def dlc_files(records: list[dict], task: str) -> dict[str, bytes]:
         "snapshotindex": -1, "batch_size": 8, "cropping": False,
         "x1": 0, "x2": width, "y1": 0, "y2": height, "corner2move2": [50, 50],
         "move2corner": True}
-    return {"config.yaml": yaml.safe_dump(config, sort_keys=False).encode(),
-            f"labeled-data/{DLC_VIDEO}/CollectedData_{SCORER}.csv": text.getvalue().encode()}
+    return dict(zip(DLC_FILES, (yaml.safe_dump(config, sort_keys=False).encode(),
+                                text.getvalue().encode())))
 
 
 def dlc_images(records: list[dict]) -> dict[str, str]:
     """{the DeepLabCut project's image (under ``dlc/``): the run's frame it is}."""
-    return {f"labeled-data/{DLC_VIDEO}/{Path(frame_file(rec['frame'])).name}":
-            frame_file(rec["frame"]) for rec in records}
+    return {f"labeled-data/{DLC_VIDEO}/{Path(frame_path(rec['frame'])).name}":
+            frame_path(rec["frame"]) for rec in records}
 
 
-def save_sleap(records: list[dict], path: Path) -> None:
-    """The run as SLEAP labels (sleap-io) at ``path``: one skeleton, the largest body plan's
-    (a smaller model leaves the rest empty, as in DeepLabCut), a track per model, one video
-    of the frames (named relative to the labels file's folder, ``annotations/``)."""
+def sleap_labels(records: list[dict]):
+    """The run as SLEAP labels (a ``sleap_io.Labels``, for ``sleap_io.save_slp``): one
+    skeleton, the largest body plan's (a smaller model leaves the rest empty, as in
+    DeepLabCut), a track per model, one video of the frames (named relative to the labels
+    file's folder, ``annotations/``)."""
     import sleap_io as sio
     largest, names, laid = _on_largest(records)
     plan = sio.Skeleton(nodes=names, edges=[(names[a], names[b]) for a, b in skeleton(largest)],
                         name=f"myriapod_{largest}_segments")
     tracks = [sio.Track(m["label"]) for m in records[0]["models"]]
-    files = [f"../{frame_file(rec['frame'])}" for rec in records]
+    files = [f"../{frame_path(rec['frame'])}" for rec in records]
     width, height = records[0]["width"], records[0]["height"]
     video = sio.Video(filename=files, open_backend=False, backend_metadata={
         "type": "ImageVideo", "shape": [len(files), height, width, 3], "filename": files[0],
@@ -190,46 +188,52 @@ def save_sleap(records: list[dict], path: Path) -> None:
                 instances.append(sio.Instance.from_numpy(laid(m), skeleton=plan,
                                                          track=tracks[m["model"]]))
         frames.append(sio.LabeledFrame(video=video, frame_idx=i, instances=instances))
-    labels = sio.Labels(labeled_frames=frames, videos=[video], skeletons=[plan], tracks=tracks)
-    try:
-        sio.save_slp(labels, str(path), verbose=False)
-    except ValueError as exc:
-        raise MukadeError(f"SLEAP labels cannot hold {len(names)} keypoints a model "
-                          f"({str(exc).splitlines()[0][:120]}); expected annotations.sleap = "
-                          "false for bodies this long") from None
+    return sio.Labels(labeled_frames=frames, videos=[video], skeletons=[plan], tracks=tracks)
 
 
-def write_all(out, traj, settings, title: str, frames: int, sizes: dict[str, int]) -> None:
-    """Write a run's ground truth in the trackers' formats that ``settings`` (the job's
-    ``[annotations]``) ask for, into the run's folder ``out`` (its OutputDir, which records
-    each file), from the ``frames`` frames' own records; ``sizes``: the bytes of each frame
-    written (the DeepLabCut project's images are the frames themselves)."""
-    records = [json.loads(out.path(truth_files(f, False)["record"]).read_bytes())
-               for f in range(frames)]
-    legend = json.dumps(json_safe(truth_legend(traj)), indent=2, allow_nan=False) + "\n"
-    out.write_bytes("annotations/legend.json", legend.encode())
+def sleap_problem(exc: ValueError, records: list[dict]) -> MukadeError:
+    """The error of labels that SLEAP's file cannot hold (its keypoints a model)."""
+    return MukadeError(f"SLEAP labels cannot hold {len(_on_largest(records)[1])} keypoints a "
+                       f"model ({str(exc).splitlines()[0][:120]}); expected "
+                       "annotations.sleap = false for bodies this long")
+
+
+#: where each tracker's files go in a run's folder
+LEGEND, COCO, SLEAP = ("annotations/legend.json", "annotations/coco.json",
+                       "annotations/labels.slp")
+
+
+def tracker_names(settings, frames: int) -> list[str]:
+    """Every file of the trackers' formats that ``settings`` (the job's ``[annotations]``) ask
+    for, for a run of ``frames`` frames, in the run's folder."""
+    names = [LEGEND] + ([COCO] if settings.coco else []) + ([SLEAP] if settings.sleap else [])
+    if settings.dlc:
+        names += [f"dlc/{name}" for name in DLC_FILES]
+        names += [f"dlc/labeled-data/{DLC_VIDEO}/{Path(frame_path(f)).name}"
+                  for f in range(frames)]
+    return names
+
+
+@dataclass
+class TrackerFiles:
+    """A run's ground truth in the trackers' formats, for the runner to write: ``files``
+    {path in the run: bytes}, ``sleap`` the SLEAP labels to save at :data:`SLEAP` (or None),
+    ``images`` {path in the run: the run's frame it is} (DeepLabCut's images are the frames)."""
+
+    files: dict[str, bytes]
+    sleap: object | None
+    images: dict[str, str]
+
+
+def tracker_files(records: list[dict], legend: dict, settings, title: str) -> TrackerFiles:
+    """The trackers' formats that ``settings`` (the job's ``[annotations]``) ask for, from the
+    frames' own ``records`` and the run's ``legend``
+    (:func:`mukade.render.annotate.truth_legend`)."""
+    files = {LEGEND: (json.dumps(json_safe(legend), indent=2, allow_nan=False) + "\n").encode()}
     if settings.coco:
-        out.write_bytes("annotations/coco.json", coco_bytes(records, title))
-    if settings.sleap:
-        tmp = temporary_path(out.path("annotations/labels.slp"), out.tmp_folder)
-        tmp = tmp.with_name(tmp.name + ".slp")
-        try:
-            save_sleap(records, tmp)
-            data = tmp.read_bytes()
-        finally:
-            tmp.unlink(missing_ok=True)
-        out.write_bytes("annotations/labels.slp", data)
-    if not settings.dlc:
-        return
-    for name, data in dlc_files(records, title).items():
-        out.write_bytes(f"dlc/{name}", data)
-    for name, frame in dlc_images(records).items():
-        # a hard link to the frame where the disk allows it, else a copy
-        recorder, place = out.placing(f"dlc/{name}")
-        tmp = temporary_path(out.path(f"dlc/{name}"), out.tmp_folder)
-        try:
-            os.link(out.path(frame), tmp, follow_symlinks=False)
-        except OSError:
-            shutil.copyfile(out.path(frame), tmp)
-        out.record(f"dlc/{name}", *finish(tmp, out.path(f"dlc/{name}"), size=sizes[frame],
-                                          on_verified=recorder, place=place))
+        files[COCO] = coco_bytes(records, title)
+    images = {}
+    if settings.dlc:
+        files.update({f"dlc/{name}": data for name, data in dlc_files(records, title).items()})
+        images = {f"dlc/{name}": frame for name, frame in dlc_images(records).items()}
+    return TrackerFiles(files, sleap_labels(records) if settings.sleap else None, images)

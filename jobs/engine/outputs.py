@@ -10,6 +10,7 @@ import fcntl
 import json
 import os
 import re
+import shutil
 import socket
 import sys
 import threading
@@ -421,6 +422,32 @@ class OutputDir:
         if record:
             self.record(name, size, digest)
         return size, digest
+
+    def write_saved(self, name: str, save, suffix: str = "") -> tuple[int, str]:
+        """Write ``name`` from the file that ``save(path)`` makes at a temporary path (ending
+        in ``suffix``): for a library that writes only to a file of its own naming."""
+        tmp = files.temporary_path(self.path(name), self.tmp_folder)
+        tmp = tmp.with_name(tmp.name + suffix)
+        try:
+            save(tmp)
+            data = tmp.read_bytes()
+        except OSError as exc:
+            raise cannot_write(self.path(name), exc) from None
+        finally:
+            tmp.unlink(missing_ok=True)
+        return self.write_bytes(name, data)
+
+    def write_same(self, name: str, source: str, size: int) -> None:
+        """Write ``name`` as the same bytes as the run's file ``source`` (of ``size`` bytes): a
+        hard link where the disk allows, else a copy; checked and recorded as any file."""
+        recorder, place = self.placing(name)
+        tmp = files.temporary_path(self.path(name), self.tmp_folder)
+        try:
+            os.link(self.path(source), tmp, follow_symlinks=False)
+        except OSError:
+            shutil.copyfile(self.path(source), tmp)
+        self.record(name, *files.finish(tmp, self.path(name), size=size, on_verified=recorder,
+                                        place=place))
 
     def record_group(self, folder: str, what: str, contents: dict[str, tuple[int, str]]
                      ) -> None:

@@ -13,7 +13,7 @@ from mukade.errors import MukadeError
 from mukade.files import sha256_file
 from mukade.jobs.engine.records import finished_run, listed, nested_folder
 from mukade.jobs.format.dataset import clip_job, clip_name
-from mukade.render.annotate import truth_files
+from mukade.names import truth_files
 from mukade.report.dataset import card, summary
 from mukade.report.trackers import counts
 

@@ -22,6 +22,7 @@ from mukade.jobs.engine.executors import RunOptions
 from mukade.jobs.engine.outputs import OutputDir
 from mukade.jobs.format.job import Job
 from mukade.jobs.format.loader import load_job, resolve_job_path
+from mukade.names import still_path
 from mukade.report import plots
 from mukade.report.figures import hex_colours
 from mukade.report.paper import (
@@ -33,7 +34,7 @@ from mukade.report.paper import (
 )
 from mukade.sim.controllers import names
 
-from .pictures import frame_name, still_frame
+from .pictures import still_frame
 from .run import RunResult, execute
 
 #: the runs: (job, whether its stills are figures)
@@ -131,7 +132,7 @@ def _write_stills(out: OutputDir, jobs: dict[str, Job], runs: dict[str, RunResul
                       f"the run made no still at {t:g} s", file=sys.stderr)
                 continue
             still = runs[name].out.path(
-                f"stills/{frame_name(still_frame(t, jobs[name].info.fps))}")
+                still_path(still_frame(t, jobs[name].info.fps)))
             try:
                 out.write_bytes(_name(number, "png"), still.read_bytes())
             except OSError as exc:

@@ -29,8 +29,9 @@ from mukade.jobs.engine.progress import Progress
 from mukade.jobs.engine.provenance import package_versions, source_key
 from mukade.jobs.engine.records import STATE_DIR, worker_recorder
 from mukade.jobs.format.job import Job, still_frame
+from mukade.names import frame_name, frame_path, mesh_path, raw_path, still_path, truth_files
 from mukade.render import backend, composite
-from mukade.render.annotate import Annotator, truth_files, truth_writes
+from mukade.render.annotate import Annotator, truth_legend, truth_writes
 from mukade.render.image import ImageSpec
 from mukade.render.images import read_image, remove_partial, write_image
 from mukade.render.pipeline import FramePipeline, exr_metadata
@@ -63,10 +64,6 @@ FRAME_GROUPS = (("frames/", "frames/", "display frames, frame_NNNNN.png"),
                  "frame_NNNNN.json (the trackers' files are listed on their own)"),
                 ("masks/", "masks/", "part and instance IDs of each frame (16-bit PNG)"),
                 ("depth/", "depth/", "depth of each frame (metres along the view, EXR)"))
-
-
-def frame_name(f: int, ext: str = "png") -> str:
-    return f"frame_{f:05d}.{ext}"
 
 
 def scene_settings(job: Job, width: int, height: int) -> SceneSettings:
@@ -148,7 +145,7 @@ def export_meshes(job: Job, traj: Trajectory, out: OutputDir, fmt: str, frames=N
     progress = Progress(len(frames), f"exporting {fmt}", stream=log or sys.stderr)
     contents, tokens = {}, trajectory_tokens(traj)
     for f in frames:
-        name = f"meshes/{frame_name(f, fmt)}"
+        name = mesh_path(f, fmt)
         contents[name] = out.write_bytes(
             name, frame_mesh_bytes(frame_parts(scene, f, tokens), fmt), record=False)
         progress.update()
@@ -221,7 +218,7 @@ class FrameWorker:
         plan, t0 = self.plan, time.perf_counter()
         display = self.pipeline.display_of(frame, linear)
         t1 = time.perf_counter()
-        files = ([(f"raw/{frame_name(f, 'exr')}", linear,
+        files = ([(raw_path(f), linear,
                    {"attributes": exr_metadata(self.pipeline.scene, f)})] if plan.raw else [])
         files += [(plan.primary[f], display, {})] if plan.primary is not None else []
         files += truth_writes(truth, f, plan.depth) if truth is not None else []
@@ -244,17 +241,17 @@ class FrameWorker:
 def picture_outputs(job: Job) -> list[str]:
     """Every file that :func:`render_pictures` writes for ``job`` (in the run's folder)."""
     still_frames, sheet, order = _picture_frames(job)
-    names = [f"stills/{frame_name(f)}" for f in sorted(still_frames)]
+    names = [still_path(f) for f in sorted(still_frames)]
     if job.render.frames:
-        names += [f"frames/{frame_name(f)}" for f in range(job.info.frames)]
+        names += [frame_path(f) for f in range(job.info.frames)]
     if job.render.keep_exr:
-        names += [f"raw/{frame_name(f, 'exr')}" for f in order]
+        names += [raw_path(f) for f in order]
     if job.video.enabled:
         names.append("video.mp4")
     if job.annotations.enabled:
         names += [name for f in range(job.info.frames)
                   for name in truth_files(f, job.annotations.depth).values()]
-        names += _tracker_files(job)
+        names += trackers.tracker_names(job.annotations, job.info.frames)
     if still_frames and job.stills.figure:
         names.append("figure.png")
     if sheet:
@@ -262,17 +259,30 @@ def picture_outputs(job: Job) -> list[str]:
     return names
 
 
-def _tracker_files(job: Job) -> list[str]:
-    """The trackers' formats a job's annotations are written in."""
-    ann = job.annotations
-    names = ["annotations/legend.json"] + (["annotations/coco.json"] if ann.coco else []) + (
-        ["annotations/labels.slp"] if ann.sleap else [])
-    if ann.dlc:
-        names += ["dlc/config.yaml", f"dlc/labeled-data/{trackers.DLC_VIDEO}/"
-                  f"CollectedData_{trackers.SCORER}.csv"]
-        names += [f"dlc/labeled-data/{trackers.DLC_VIDEO}/{frame_name(f)}"
-                  for f in range(job.info.frames)]
-    return names
+def _write_trackers(out: OutputDir, traj: Trajectory, job: Job, sizes: dict[str, int]) -> None:
+    """Write a run's ground truth in the trackers' formats (:mod:`mukade.report.trackers`),
+    from the frames' own records; DeepLabCut's images are hard links to the frames where the
+    disk allows, else copies (``sizes``: each frame's bytes)."""
+    records = [json.loads(out.path(truth_files(f, False)["record"]).read_bytes())
+               for f in range(job.info.frames)]
+    made = trackers.tracker_files(records, truth_legend(traj), job.annotations,
+                                  job.info.title or job.name)
+    ours = [name for name in made.files if name.startswith("annotations/")]
+    for name in ours:
+        out.write_bytes(name, made.files[name])
+    if made.sleap is not None:
+        def save(path):
+            import sleap_io as sio
+            try:
+                sio.save_slp(made.sleap, str(path), verbose=False)
+            except ValueError as exc:
+                raise trackers.sleap_problem(exc, records) from None
+        out.write_saved(trackers.SLEAP, save, ".slp")
+    for name in made.files:
+        if name not in ours:
+            out.write_bytes(name, made.files[name])
+    for name, frame in made.images.items():
+        out.write_same(name, frame, sizes[frame])
 
 
 def _picture_frames(job: Job) -> tuple[dict[int, float], list[int], list[int]]:
@@ -330,14 +340,14 @@ class _Pictures:
         """Where sample ``f``'s display image lives: frames/ (kept), else stills/, else a
         cache in the state folder."""
         if f < self.job.info.frames and self.job.render.frames:
-            return f"frames/{frame_name(f)}"
+            return frame_path(f)
         if f in self.still_frames:
-            return f"stills/{frame_name(f)}"
+            return still_path(f)
         return f"{STATE_DIR}/frames/{frame_name(f)}"
 
     def files_of(self, f: int) -> list[str]:
         ann = self.job.annotations
-        return [self.primary(f)] + ([f"raw/{frame_name(f, 'exr')}"] if self.job.render.keep_exr
+        return [self.primary(f)] + ([raw_path(f)] if self.job.render.keep_exr
                                     else []) + (list(truth_files(f, ann.depth).values())
                                                 if ann.enabled and f < self.job.info.frames
                                                 else [])
@@ -448,7 +458,7 @@ class _Pictures:
         """Frame ``f`` as a still and a thumbnail of the contact sheet, if it is one."""
         if f in self.still_frames:
             self.stills[f] = display
-            name = f"stills/{frame_name(f)}"
+            name = still_path(f)
             if self.primary(f) != name:
                 self.write(name, display)
             else:
@@ -485,8 +495,7 @@ class _Pictures:
                 [f"t = {self.traj.time[f]:.1f} s" for f in self.sheet]))
         if job.annotations.enabled:
             t0 = time.perf_counter()
-            trackers.write_all(out, self.traj, job.annotations, job.info.title or job.name,
-                               job.info.frames, sizes={k: v[0] for k, v in made.items()})
+            _write_trackers(out, self.traj, job, sizes={k: v[0] for k, v in made.items()})
             result.timings["trackers_s"] = time.perf_counter() - t0
         out.remove_cache("frames", r"frame_\d{5}\.png")
         result.timings["total_s"] = time.perf_counter() - self.clock

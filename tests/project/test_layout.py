@@ -29,6 +29,7 @@ RENDERERS = ("mitsuba", "drjit", "OpenImageIO", "imageio_ffmpeg")
 #: what each layer may not import (prefixes of module names), besides the layers above it
 FORBIDDEN = {
     "mukade.errors": ("mukade",),
+    "mukade.names": ("mukade",),
     "mukade.files": ("mukade.sim", "mukade.scene", "mukade.render", "mukade.jobs"),
     "mukade.sim": ("trimesh", *RENDERERS, "matplotlib", "ray"),
     "mukade.analysis": ("trimesh", *RENDERERS, "matplotlib", "ray"),

@@ -1,0 +1,44 @@
+"""The names of a run's per-frame files, each written once: the frames, stills, linear renders
+and meshes, and each frame's ground truth. Every layer that writes or reads them (the
+renderer's ground truth, the trackers' formats, the commands) takes the names from here.
+
+Frames are 0-based; frame ``f``'s files carry its index in five digits (``frame_00012.png``).
+"""
+
+from __future__ import annotations
+
+
+def frame_name(f: int, ext: str = "png", stem: str = "frame") -> str:
+    """``stem_NNNNN.ext``: the name of frame ``f``'s file of one kind."""
+    return f"{stem}_{f:05d}.{ext}"
+
+
+def frame_path(f: int) -> str:
+    """Frame ``f``'s display image in a run's folder."""
+    return f"frames/{frame_name(f)}"
+
+
+def still_path(f: int) -> str:
+    """The still at frame ``f``."""
+    return f"stills/{frame_name(f)}"
+
+
+def raw_path(f: int) -> str:
+    """Frame ``f``'s linear render (``render.keep_exr``)."""
+    return f"raw/{frame_name(f, 'exr')}"
+
+
+def mesh_path(f: int, fmt: str) -> str:
+    """Frame ``f``'s meshes (``--export-meshes``), a GLB or a PLY."""
+    return f"meshes/{frame_name(f, fmt)}"
+
+
+def truth_files(f: int, depth: bool) -> dict[str, str]:
+    """{what: file} of frame ``f``'s ground truth in a run's folder: its record, its part and
+    instance masks and (``depth``) its depth image."""
+    files = {"record": f"annotations/{frame_name(f, 'json')}",
+             "parts": f"masks/{frame_name(f, stem='part')}",
+             "instances": f"masks/{frame_name(f, stem='instance')}"}
+    if depth:
+        files["depth"] = f"depth/{frame_name(f, 'exr', 'depth')}"
+    return files
