@@ -161,17 +161,20 @@ class AdaptiveRender:
         self.integrator = mi_scene.integrator()
         self.width, self.height, self.spp = image.width, image.height, image.spp
         self.criteria = criteria
-        #: what each sample saw, for ground truth: a function of (interaction, hit) -> an ID
-        #: per sample (set by :class:`mukade.render.annotate.Annotator`); None: not kept
-        self.label = None
-        #: whether the samples also keep the depth at their pixels' centres (``plane``)
-        self.label_plane = True
-        #: the last frame's samples' IDs and view depths (:class:`SampleHits`), if ``label``
+        # what each sample saw, for annotations (:meth:`keep_samples`)
+        self._ids, self._plane = None, True
+        #: the last frame's samples' IDs and view depths (:class:`SampleHits`), where
+        #: :meth:`keep_samples` asks for them
         self.hits: SampleHits | None = None
         #: the flat ground in closed form (:class:`.integrator.GroundPlane`), while its mesh
         #: is out of the BVH; None: every surface is in the BVH
         self.ground = None
         self.stats = FrameStats(image.width * image.height, 0, 0)
+
+    def keep_samples(self, ids, depth: bool) -> None:
+        """Keep ``ids(si, hit)`` of each sample (None: nothing), and with ``depth`` the depth
+        at its pixel's centre of the surface it met (``plane``), in :attr:`hits`."""
+        self._ids, self._plane = ids, depth
 
     def _ray(self, pixel, index, seed):
         """The camera rays of the samples ``index`` (in pixels ``pixel``), and the pixels'
@@ -188,23 +191,23 @@ class AdaptiveRender:
 
     def _trace(self, pixel, index, seed):
         """Radiance of the samples ``index`` (in pixels ``pixel``), what each one saw, and
-        (None unless ``label`` is set) its ID, depth and plane (:meth:`_labels`)."""
+        (None unless :meth:`keep_samples` asks) its ID, depth and plane (:meth:`_labels`)."""
         ray, x, y = self._ray(pixel, index, seed)
         shaded = self.integrator.shade(self.scene, ray, ground=self.ground)
-        if self.label is None:
+        if self._ids is None:
             return (*shaded, None, None, None)
         return (*shaded, *self._labels(ray, shaded[2], shaded[1], x, y))
 
     def _labels(self, ray, si, hit, x, y):
-        """What a sample saw, for ground truth: its ID (``label``), its depth along the view,
+        """What a sample saw, for ground truth: its ID (``ids``), its depth along the view,
         and the depth at its pixel's centre of the surface it met: where the centre's ray
         meets the plane of the sample's triangle (exact where it meets that triangle, as on
         the ground's; the sample's own depth where that plane is edge-on)."""
         mi, dr = self.mi, self.dr
         view = self.sensor.world_transform() @ mi.Vector3f(0.0, 0.0, 1.0)
         depth = dr.select(hit, si.t * dr.dot(ray.d, view), dr.inf)
-        if not self.label_plane:
-            return self.label(si, hit), depth, None
+        if not self._plane:
+            return self._ids(si, hit), depth, None
         centre = (mi.Point2f(mi.Float(x), mi.Float(y)) + 0.5) * \
             mi.ScalarVector2f(1.0 / self.width, 1.0 / self.height)
         central, _ = self.sensor.sample_ray(self.sensor.shutter_open(), 0.0, centre,
@@ -213,7 +216,7 @@ class AdaptiveRender:
         t = dr.dot(si.p - central.o, si.n) / facing
         plane = dr.select(hit & (dr.abs(facing) > 1e-4) & (t > 0),
                           t * dr.dot(central.d, view), depth)
-        return self.label(si, hit), depth, plane
+        return self._ids(si, hit), depth, plane
 
     def _neighbour(self, pixel_x, pixel_y, dx: int, dy: int):
         mi, dr = self.mi, self.dr

@@ -102,7 +102,7 @@ class Annotator:
         self._table = mi.UInt32(np.concatenate(tables).astype(np.uint32))
         self._film = None            # the pixels' centres, for a uniform render's labels
         # an adaptive render keeps what each of its samples saw: the masks come from them
-        renderer.label, renderer.label_plane = self.part_of, depth
+        renderer.keep_samples(self.part_of, depth)
         self.depth = depth
         self._model_part = self.instance_of > 0
 

@@ -10,6 +10,7 @@ import numpy as np
 from mukade.scene.frames import Scene
 
 from . import composite
+from .image import ImageSpec
 from .renderer import FrameRenderer
 
 
@@ -20,11 +21,10 @@ class FramePipeline:
     (1: the same bits every time; None: all cores). Frame ``f`` is rendered with the seed
     ``seed + f``; ``labels`` puts the overlay on the display images."""
 
-    def __init__(self, scene: Scene, variant: str, spp: int, *, sampling: str,
-                 labels: bool, seed: int, threads: int | None = 1, first: int = 0):
+    def __init__(self, scene: Scene, variant: str, image: ImageSpec, *, labels: bool,
+                 seed: int, threads: int | None = 1, first: int = 0):
         self.scene = scene
-        self.renderer = FrameRenderer(variant, scene, scene.frame(first), spp, threads=threads,
-                                      sampling=sampling)
+        self.renderer = FrameRenderer(variant, scene, scene.frame(first), image, threads=threads)
         self.spp = self.renderer.spp
         self.labels = labels
         self.seed = seed

@@ -99,17 +99,19 @@ class FrameRenderer:
     """Renders the frames of one :class:`~mukade.scene.frames.Scene`: its meshes and light are
     loaded once (posed as in ``first``), then each :meth:`update` moves them to a frame."""
 
-    def __init__(self, variant: str, scene: Scene, first: Frame, spp: int,
-                 threads: int | None = None, sampling: str = "adaptive"):
-        """spp : samples in every pixel (uniform) or in a refined pixel (adaptive).
+    def __init__(self, variant: str, scene: Scene, first: Frame, image: ImageSpec,
+                 threads: int | None = None):
+        """image : the frames' size (the scene's camera's), their samples and sampling, as
+        :class:`~mukade.render.image.ImageSpec` rules them (``scalar_rgb`` renders uniform).
         threads : render threads of a CPU variant (None: drjit's default, all cores). One
         thread renders bit for bit the same image every time; with more, a uniform render may
-        differ in the last bits, as the order of accumulation varies.
-        sampling : ``adaptive`` or ``uniform``; the rules of both are
-        :class:`~mukade.render.image.ImageSpec`'s (``scalar_rgb`` renders uniform)."""
+        differ in the last bits, as the order of accumulation varies."""
         camera = first.camera
+        if (camera.width, camera.height) != image.size:
+            raise MukadeError(f"an image of {image.width}x{image.height} for a camera of "
+                              f"{camera.width}x{camera.height}; expected the camera's size")
         #: the image this renderer makes, as its variant renders it
-        self.image = ImageSpec(camera.width, camera.height, spp, sampling).on(variant)
+        self.image = image.on(variant)
         self.variant = variant
         self.mi = mi = load_mitsuba(variant)
         self.dr = __import__("drjit")
@@ -140,12 +142,17 @@ class FrameRenderer:
         self.last_adaptive: AdaptiveRender | None = None
         #: what the last frame cost (samples traced, pixels refined)
         self.stats = FrameStats(self.width * self.height, 0, 0)
-        #: an ID for what each camera sample saw (a function of the interaction and whether
-        #: it hit), kept by adaptive renders in ``hits`` (see :class:`.adaptive.SampleHits`)
-        self.label = None
-        #: whether the samples also keep the depth at their pixels' centres
-        self.label_plane = True
+        # what each camera sample saw, for annotations (:meth:`keep_samples`)
+        self._sample_ids, self._sample_depth = None, True
+        #: the last adaptive frame's samples' IDs and depths, where :meth:`keep_samples` asks
+        #: for them (:class:`.adaptive.SampleHits`); else None
         self.hits = None
+
+    def keep_samples(self, ids, depth: bool) -> None:
+        """Keep what each camera sample of an adaptive frame saw, for annotations: ``ids(si,
+        hit)`` an ID per sample (of its interaction and whether it hit), and with ``depth``
+        its depth at the pixel's centre too; each frame's are then :attr:`hits`."""
+        self._sample_ids, self._sample_depth = ids, depth
 
     def _meshes(self, desc: dict, scene: Scene, first: Frame):
         """Every mesh of ``scene`` into the scene dictionary ``desc``, posed as in ``first``,
@@ -284,11 +291,11 @@ class FrameRenderer:
                 self._adaptive[spp, criteria] = AdaptiveRender(
                     self.mi, self.mi_scene, image, criteria)
             adaptive = self.last_adaptive = self._adaptive[spp, criteria]
-            adaptive.label, adaptive.label_plane = self.label, self.label_plane
+            adaptive.keep_samples(self._sample_ids, self._sample_depth)
             adaptive.ground = self.plane if self._ground_out else None
             pixels = adaptive.render(seed)
             self.stats = adaptive.stats
-            self.hits = adaptive.hits if self.label is not None else None
+            self.hits = adaptive.hits if self._sample_ids is not None else None
             return pixels
         self.hits = None
         img = self.mi.render(self.mi_scene, seed=int(seed), spp=spp)

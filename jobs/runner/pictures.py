@@ -90,8 +90,8 @@ def job_pipeline(job: Job, traj: Trajectory, variant: str, image: ImageSpec | No
     """The frame pipeline of a job's pictures: its scene, its image (or ``image``), its labels
     and seed (see :class:`mukade.render.pipeline.FramePipeline`)."""
     image = image or job.render.image()
-    return FramePipeline(job_scene(job, traj, image.width, image.height), variant, image.spp,
-                         sampling=image.sampling, labels=job.render.labels,
+    return FramePipeline(job_scene(job, traj, image.width, image.height), variant, image,
+                         labels=job.render.labels,
                          seed=job.render.seed, threads=threads, first=first)
 
 
@@ -174,8 +174,8 @@ class RenderPlan:
     primary: dict | None = None        # sample -> path (under out_root) of its display image
     raw: bool = False                  # also keep the linear render as raw/frame_NNNNN.exr
     folders: dict | None = None        # the run's folders (relative) -> their inodes
-    truth: bool = False                # annotations: ground truth for trackers
-    depth: bool = False                # with depth images
+    annotations: bool = False          # annotations.enabled: ground truth for trackers
+    depth: bool = False                # annotations.depth: with depth images
     overlap: int = 0                   # frames composited and written behind the one traced
 
 
@@ -188,7 +188,7 @@ class FrameWorker:
         self.pipeline = job_pipeline(plan.job, plan.traj, plan.variant, plan.image, threads=1)
         self.folders = HeldFolders(Path(plan.out_root), plan.folders)
         self.annotator = (Annotator(self.pipeline.renderer, self.pipeline.scene, plan.depth)
-                          if plan.truth else None)
+                          if plan.annotations else None)
 
     @staticmethod
     def on_stop() -> None:
@@ -373,7 +373,7 @@ class _Pictures:
         plan = RenderPlan(job, self.traj, self.variant, self.image, out_root=str(out.root),
                           primary={f: self.primary(f) for f in self.todo},
                           raw=job.render.keep_exr, folders=out.folders.inodes(),
-                          truth=job.annotations.enabled, depth=job.annotations.depth,
+                          annotations=job.annotations.enabled, depth=job.annotations.depth,
                           overlap=self.options.overlap)
         if self.done:
             print(f"resuming: {len(self.done)} of {len(self.order)} frames are already "

@@ -187,7 +187,7 @@ def test_the_integrator_reads_its_light_from_the_scene(llvm_variant):
     def render(light):
         scene = Scene(traj, SceneSettings(width=64, height=36, light=light))
         frame = scene.frame(15)
-        return FrameRenderer(llvm_variant, scene, frame, 1, threads=1).render(0)
+        return FrameRenderer(llvm_variant, scene, frame, ImageSpec(64, 36, 1), threads=1).render(0)
 
     dark = render(replace(DEFAULT_LIGHT, sun_strength=0.0, ambient_sky=0.0, ambient_ground=0.0))
     assert dark.max() == 0.0                               # every pixel sees the ground
