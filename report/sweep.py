@@ -212,14 +212,16 @@ def settings_markdown(table: list[dict], x_path: str, y_path: str, heading: str,
     return "\n".join(lines) + "\n"
 
 
-def fixed_words(job, run: bool = False) -> str:
-    """What a sweep ``job`` of one mix over two settings holds fixed: its mix and legs
-    (physics legs: their body and friction) and, with ``run``, how long each run is."""
-    (walk, undulation), = job.sweep.mixes()
-    legs = CONTROLLERS[job.gait.legs]
-    said = f"walk {walk:g}, undulation {undulation:g}, {legs.words}" + (
-        f" ({job.physics.body} body, mu {job.physics.friction:g})" if legs.has_mass else "")
-    if not run:
+def fixed_words(mix: tuple[float, float], legs: str, body: str, friction: float,
+                run: tuple[float, int] | None = None) -> str:
+    """What a sweep of one ``mix`` (walk, undulation) over two settings holds fixed: the mix
+    and the ``legs`` (physics legs: their ``body`` and ``friction``) and, with ``run``
+    (duration in s, fps), how long each run is."""
+    walk, undulation = mix
+    controller = CONTROLLERS[legs]
+    said = f"walk {walk:g}, undulation {undulation:g}, {controller.words}" + (
+        f" ({body} body, mu {friction:g})" if controller.has_mass else "")
+    if run is None:
         return said
-    return (f"One mix, {said}; each run {job.info.duration:g} s at {job.info.fps} fps. The "
+    return (f"One mix, {said}; each run {run[0]:g} s at {run[1]} fps. The "
             "rest of the job's settings are in `manifest.json` (`job`).")

@@ -115,3 +115,29 @@ def clip_job(job: Job, i: int) -> Job:
         raise MukadeError(f"clip {i} of dataset {job.name} is not a valid job: "
                           f"{'; '.join(str(p) for p in problems.items)}")
     return clip
+
+
+#: the drawn settings a dataset's card summarises: (name, its span in ``[dataset]``, how to
+#: read what a clip's job drew)
+DRAWN = (
+    ("models in a clip", "models", lambda c: [len(c.models)]),
+    ("segments of a model", "segments", lambda c: [m.body.segments for m in c.models]),
+    ("walk weight", "walk", lambda c: [m.walk for m in c.models]),
+    ("undulation weight", "undulation", lambda c: [m.undulation for m in c.models]),
+    ("sun elevation (degrees)", "sun_elevation_deg", lambda c: [c.look.sun_elevation_deg]),
+    ("sun azimuth (degrees)", "sun_azimuth_deg", lambda c: [c.look.sun_azimuth_deg]),
+    ("sky light", "sky", lambda c: [c.look.sky]),
+    ("camera tilt (degrees)", "tilt_deg", lambda c: [c.camera.tilt_deg]),
+    ("camera field of view (degrees)", "fov_deg", lambda c: [c.camera.fov_deg]),
+    ("camera distance (times)", "distance", lambda c: [c.camera.distance]),
+)
+
+
+def spans(job: Job) -> dict[str, tuple[float, float]]:
+    """The span a dataset job asks of each drawn setting, by the setting's name in words."""
+    return {name: getattr(job.dataset, key) for name, key, _ in DRAWN}
+
+
+def drawn(clip: Job) -> dict[str, list[float]]:
+    """What a clip's job drew of each setting (one value a model, or one for the clip)."""
+    return {name: read(clip) for name, _, read in DRAWN}

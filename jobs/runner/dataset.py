@@ -12,9 +12,9 @@ import time
 from mukade.errors import MukadeError
 from mukade.files import sha256_file
 from mukade.jobs.engine.records import finished_run, listed, nested_folder
-from mukade.jobs.format.dataset import clip_job, clip_name
+from mukade.jobs.format.dataset import clip_job, clip_name, drawn, spans
 from mukade.names import truth_files
-from mukade.report.dataset import card, summary
+from mukade.report.dataset import Asked, Clip, card, summary
 from mukade.report.trackers import counts
 
 
@@ -42,13 +42,18 @@ def make_dataset(run, pictures: bool, execute, planned) -> tuple[dict, dict]:
         manifest = folder / "manifest.json"
         files.append(("manifest.json", manifest.stat().st_size, sha256_file(manifest)))
         contents.update({f"clips/{clip_name(i)}/{p}": (n, h) for p, n, h in files})
-        clips.append(clip)
+        clips.append(Clip(drawn=drawn(clip), ground=clip.ground.kind,
+                          segments=tuple(m.body.segments for m in clip.models)))
         tallies.append(counts([json.loads((folder / truth_files(f, False)["record"])
                                           .read_bytes()) for f in range(clip.info.frames)]))
     out.record_group("clips/", "the dataset's clips, each a run of its own", contents)
-    data = summary(job, clips, tallies)
+    d = job.dataset
+    asked = Asked(title=job.info.title or job.name, seed=d.seed, duration=job.info.duration,
+                  fps=job.info.fps, size=job.render.image().size, depth=job.annotations.depth,
+                  spans=spans(job), ground_value=d.ground_value, rough=d.rough)
+    data = summary(asked, clips, tallies)
     out.write_json("dataset.json", data)
-    out.write_text("dataset.md", card(job, data))
+    out.write_text("dataset.md", card(asked, data))
     timings = {"clips_s": time.perf_counter() - t0}
     run.manifest(timings, dataset={"clips": len(clips), "kept": kept, **data["totals"]})
     return timings, {**data, "kept": kept}

@@ -65,7 +65,7 @@ def run_sweep(job: Job, out: OutputDir, options: RunOptions | None = None):
         out.write_text("phase_offset.md", offset_markdown(table))
     if axes := setting_axes(job.sweep.mixes(), job.sweep.vary):
         out.write_text("settings.md", settings_markdown(table, *axes, job.info.title or job.name,
-                                                        fixed_words(job, run=True)))
+                                                        _fixed(job, run=True)))
     heatmaps = write_sweep_plots(out, job, table, variations) if job.plots.enabled else []
 
     summary = {"combinations": len(table), "workers": workers, "simulate_s": elapsed,
@@ -117,7 +117,7 @@ def write_sweep_plots(out: OutputDir, job: Job, table: list[dict],
             out.write_bytes(f"phase_offset.{fmt}", data)
         return []
     if axes := setting_axes(job.sweep.mixes(), job.sweep.vary):   # one mix: over the two
-        fig = settings_figure(table, *axes, job.info.duration, fixed_words(job))
+        fig = settings_figure(table, *axes, job.info.duration, _fixed(job))
         for fmt, data in plots.encode(fig).items():
             out.write_bytes(f"heatmap.{fmt}", data)
         return ["heatmap.png"]
@@ -147,3 +147,10 @@ def best_job(job: Job, entries, table: list[dict]) -> Job:
     title = f"{job.info.title or job.name}: the {len(models)} fastest mixes"
     return replace(job, models=models, sweep=None,
                    info=replace(job.info, name=job.name + "-best", title=title))
+
+
+def _fixed(job: Job, run: bool = False) -> str:
+    """:func:`mukade.report.sweep.fixed_words` of a sweep job of one mix."""
+    (mix,) = job.sweep.mixes()
+    return fixed_words(mix, job.gait.legs, job.physics.body, job.physics.friction,
+                       (job.info.duration, job.info.fps) if run else None)
