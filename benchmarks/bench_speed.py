@@ -41,15 +41,8 @@ from checks import report
 
 ROOT = Path(__file__).resolve().parents[1]
 
-#: one figure's measurement, run in a fresh process by the code under test
-FRAME = r"""
-import json, statistics, sys, time
-import numpy as np
-from mukade.jobs.format.loader import load_job, resolve_job_path
-from mukade.jobs.runner.pictures import job_pipeline
-from mukade.scene.style import to_srgb8
-repeats = int(sys.argv[1])
-from mukade.jobs.runner.run import simulate_job
+#: verification 1 simulated and its adaptive frame pipeline, in a script below
+PIPELINE = r"""from mukade.jobs.runner.run import simulate_job
 job = load_job(resolve_job_path("paper/verification1"))
 traj = simulate_job(job)
 try:                        # the image as one value (a baseline from before it: three)
@@ -63,7 +56,17 @@ except ImportError:
     def adaptive_pipeline(threads):
         return job_pipeline(job, traj, "llvm_ad_rgb", w, h, spp, threads=threads,
                             sampling="adaptive")
-pipeline = adaptive_pipeline(None)
+"""
+
+#: one figure's measurement, run in a fresh process by the code under test
+FRAME = r"""
+import json, statistics, sys, time
+import numpy as np
+from mukade.jobs.format.loader import load_job, resolve_job_path
+from mukade.jobs.runner.pictures import job_pipeline
+from mukade.scene.style import to_srgb8
+repeats = int(sys.argv[1])
+{PIPELINE}pipeline = adaptive_pipeline(None)
 r, f = pipeline.renderer, 150
 r.update(pipeline.scene.frame(f))
 ref = r.render(12345, 1024, "uniform")
@@ -89,26 +92,13 @@ import json, time
 t0 = time.perf_counter()
 from mukade.jobs.format.loader import load_job, resolve_job_path
 from mukade.jobs.runner.pictures import job_pipeline
-from mukade.jobs.runner.run import simulate_job
-job = load_job(resolve_job_path("paper/verification1"))
-traj = simulate_job(job)
-try:                        # the image as one value (a baseline from before it: three)
-    from mukade.render.image import ImageSpec
-    image = job.render.image().but(sampling="adaptive")
-    w, h, spp = image.size + (image.spp,)
-    def adaptive_pipeline(threads):
-        return job_pipeline(job, traj, "llvm_ad_rgb", image, threads=threads)
-except ImportError:
-    w, h, spp = job.render.resolved()
-    def adaptive_pipeline(threads):
-        return job_pipeline(job, traj, "llvm_ad_rgb", w, h, spp, threads=threads,
-                            sampling="adaptive")
-pipeline = adaptive_pipeline(1)
+{PIPELINE}pipeline = adaptive_pipeline(1)
 t1 = time.perf_counter()
 pipeline.linear(150)
 t2 = time.perf_counter()
 print(json.dumps({"setup_s": t1 - t0, "first_s": t2 - t1}))
 """
+FRAME, FIRST = (s.replace("{PIPELINE}", PIPELINE) for s in (FRAME, FIRST))
 
 
 def checkout(rev: str | None, tmp: Path) -> dict[str, str]:

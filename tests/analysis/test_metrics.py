@@ -3,17 +3,14 @@
 from __future__ import annotations
 
 import dataclasses
-import json
 
 import numpy as np
 import pytest
+from helpers import build
 
 from mukade.analysis.biology import ROWS
 from mukade.analysis.metrics import ModelMetrics, RunMetrics, run_metrics
 from mukade.analysis.sweep import METRIC_COLUMNS
-from mukade.jobs.format.loader import load_job
-from mukade.jobs.runner.cli import main
-from mukade.jobs.runner.run import simulate_job
 
 
 def test_every_metric_a_table_names_is_a_field():
@@ -22,16 +19,13 @@ def test_every_metric_a_table_names_is_a_field():
     assert set(METRIC_COLUMNS) <= fields
 
 
-def test_the_records_are_frozen_and_metrics_json_holds_them_in_order(tiny_job, tmp_path):
-    job = load_job(tiny_job())
-    metrics = run_metrics(simulate_job(job))
+def test_the_records_are_frozen_and_their_json_keeps_the_fields_order():
+    metrics = run_metrics(build.trajectory("tiny"))
     assert isinstance(metrics, RunMetrics) and all(isinstance(m, ModelMetrics)
                                                    for m in metrics.models)
     with pytest.raises(dataclasses.FrozenInstanceError):
         metrics.models[0].distance_m = 1.0
-    out = tmp_path / "out"
-    assert main(["simulate", str(tiny_job()), "--out", str(out), "-q"]) == 0
-    written = json.loads((out / "metrics.json").read_text())
+    written = metrics.as_json("tiny", {})
     assert list(written) == ["duration_s", "samples", "fps", "fastest", "conclusion", "models",
                             "job"]
     for row, model in zip(written["models"], metrics.models, strict=True):

@@ -23,11 +23,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import DATA, ROOT, TESTS
+from helpers import DATA, ROOT, TESTS, build
 
 from mukade.analysis.metrics import RunMetrics, run_metrics
-from mukade.jobs.format.loader import load_job, resolve_job_path
-from mukade.jobs.runner.run import simulate_job
 
 pytestmark = pytest.mark.reference
 
@@ -90,8 +88,7 @@ def _metric_values(metrics: RunMetrics) -> dict:
 
 @pytest.fixture(scope="module")
 def paper_runs():
-    return {name: simulate_job(load_job(resolve_job_path(f"paper/{name}")))
-            for name in METRIC_JOBS}
+    return {name: build.trajectory(name) for name in METRIC_JOBS}
 
 
 @pytest.fixture(scope="module")

@@ -22,3 +22,12 @@ def mukade(*args, env=None, cwd=None, timeout=300) -> subprocess.CompletedProces
     full = dict(os.environ, **(env or {}))
     return subprocess.run([MUKADE, *map(str, args)], capture_output=True, text=True, env=full,
                           cwd=cwd, timeout=timeout)
+
+
+def artist(fig, gid: str):
+    """The matplotlib artist of ``fig`` that carries ``gid`` (every figure's parts carry one)."""
+    for ax in fig.axes:
+        for part in ax.get_children():
+            if part.get_gid() == gid:
+                return part
+    raise KeyError(gid)

@@ -250,3 +250,22 @@ def test_nothing_above_sim_branches_on_a_controller_name():
                 if (branch or lookup) and f"{name}.{fn.name}" not in NAME_BRANCHES:
                     found.append(f"{name}.{fn.name}, line {node.lineno}")
     assert not found, "\n".join(found)
+
+
+def test_the_tests_mirror_the_package():
+    """tests/ is laid out like the package, and a lower layer's tests build their models,
+    scenes and pipelines from the lower layers (tests/helpers/build.py): none imports the
+    job format, the engine or the commands."""
+    tests = Path(__file__).resolve().parents[1]
+    if not (tests / "helpers").is_dir():
+        pytest.skip("no tests/ source tree")
+    for folder in ("sim", "analysis", "scene", "render", "report", "jobs/format",
+                   "jobs/engine", "jobs/runner", "system", "project"):
+        assert list((tests / folder).glob("test_*.py")), folder
+    found = []
+    for layer in ("sim", "analysis", "scene", "render", "report"):
+        for path in sorted((tests / layer).glob("*.py")):
+            found += [f"{path.relative_to(tests)} imports {m}"
+                      for m in imports_of(f"tests.{layer}.{path.stem}", path)
+                      if within(m, "mukade.jobs")]
+    assert not found, "\n".join(found)

@@ -3,10 +3,8 @@ renderer's, edges refined, the same bits every time, and no kernel compiled per 
 
 import numpy as np
 import pytest
+from helpers import build
 
-from mukade.jobs.format.loader import load_job, resolve_job_path
-from mukade.jobs.runner.pictures import job_pipeline
-from mukade.jobs.runner.run import simulate_job
 from mukade.render.adaptive import Criteria, stratified_position
 from mukade.render.image import ImageSpec
 from mukade.scene.ground import LINE_WIDTH, START_WIDTH
@@ -19,13 +17,11 @@ NOTHING = Criteria(shapes=False, shadows=False, normal_cos=None, depth_jump=None
 
 @pytest.fixture(scope="module")
 def v1(llvm_variant):
-    job = load_job(resolve_job_path("paper/verification1"))
-    traj = simulate_job(job)
-    pipeline = job_pipeline(job, traj, llvm_variant, ImageSpec(W, H, SPP, "adaptive"),
-                            threads=1)
+    traj = build.trajectory("verification1")
+    pipeline = build.pipeline(traj, llvm_variant, ImageSpec(W, H, SPP, "adaptive"), threads=1)
     adaptive = pipeline.linear(FRAME)
     mask = pipeline.renderer.last_adaptive.refined_mask()
-    return job, traj, pipeline, adaptive, mask
+    return traj, pipeline, adaptive, mask
 
 
 @pytest.mark.parametrize("spp, seed", [(4, 0), (9, 7), (16, 123456)])
@@ -45,7 +41,7 @@ def test_sample_positions_are_those_of_mitsubas_stratified_sampler(llvm_variant,
 
 
 def test_refined_pixels_equal_the_uniform_render_and_the_rest_hold_sample_zero(v1):
-    job, traj, pipeline, adaptive, mask = v1
+    traj, pipeline, adaptive, mask = v1
     assert 0.01 < mask.mean() < 0.4
     uniform = pipeline.linear(FRAME, sampling="uniform")
     # the same up to float rounding, but for the odd sample on a shadow's or a foot's edge on
@@ -54,7 +50,7 @@ def test_refined_pixels_equal_the_uniform_render_and_the_rest_hold_sample_zero(v
     assert same.mean() >= 0.999
     assert np.abs(adaptive[mask] - uniform[mask]).max() <= 1.0 / SPP
     renderer = pipeline.renderer
-    alone = renderer.render(job.render.seed + FRAME, SPP, "adaptive", NOTHING)
+    alone = renderer.render(pipeline.seed + FRAME, SPP, "adaptive", NOTHING)
     assert not renderer.last_adaptive.refined_mask().any()
     assert np.array_equal(adaptive[~mask], alone[~mask])
     # sample 0 alone is the uniform render's first sample: far from its mean at edges only
@@ -63,10 +59,10 @@ def test_refined_pixels_equal_the_uniform_render_and_the_rest_hold_sample_zero(v
 
 def test_what_a_pixel_needs_is_refined(v1):
     """Pixels where nine samples differ visibly from the first one are nearly all refined."""
-    job, traj, pipeline, adaptive, mask = v1
+    traj, pipeline, adaptive, mask = v1
     uniform = to_srgb8(pipeline.linear(FRAME, sampling="uniform")).astype(int)
     renderer = pipeline.renderer
-    alone = to_srgb8(renderer.render(job.render.seed + FRAME, SPP, "adaptive", NOTHING)
+    alone = to_srgb8(renderer.render(pipeline.seed + FRAME, SPP, "adaptive", NOTHING)
                      ).astype(int)
     unsettled = np.abs(uniform - alone).max(axis=2) > 8
     assert unsettled.sum() > 100
@@ -77,7 +73,7 @@ def test_what_a_pixel_needs_is_refined(v1):
 
 
 def test_the_lines_and_the_feet_are_refined(v1):
-    job, traj, pipeline, adaptive, mask = v1
+    traj, pipeline, adaptive, mask = v1
     scene = pipeline.scene
     cam = scene.cameras[FRAME]
     edges = 0
@@ -102,7 +98,7 @@ def test_the_lines_and_the_feet_are_refined(v1):
 def test_a_frame_has_the_same_bits_every_time_and_compiles_nothing_new(v1):
     """Determinism on this machine: a frame rendered twice has the same bits."""
     import drjit as dr
-    job, traj, pipeline, adaptive, mask = v1
+    traj, pipeline, adaptive, mask = v1
     dr.set_flag(dr.JitFlag.KernelHistory, True)
     try:
         fractions = []
@@ -123,7 +119,7 @@ def test_each_pair_compared_once_finds_what_eight_neighbours_find(v1):
     """The refinement asks each pair of neighbours once; the pixels it finds are those that
     comparing each pixel with all eight of its neighbours finds (numpy, borders clamped)."""
     from mukade.render.adaptive import NEIGHBOURS, AdaptiveRender
-    renderer = v1[2].renderer
+    renderer = v1[1].renderer
     mi = renderer.mi
     rng = np.random.default_rng(5)
     key = rng.integers(0, 3, (H, W)).astype(np.uint32)

@@ -6,10 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from helpers import build
 
-from mukade.jobs.format.loader import load_job
-from mukade.jobs.runner.pictures import job_pipeline
-from mukade.jobs.runner.run import simulate_job
 from mukade.render.image import ImageSpec
 from mukade.render.renderer import level_rectangle, mesh_parts
 from mukade.scene.ground import Track, ground_mesh
@@ -30,38 +28,36 @@ def test_a_level_rectangle_is_found_and_nothing_else():
     assert level_rectangle(vertices, faces[:1]) is None          # half of it: a triangle
 
 
-def pipeline_of(job_path, llvm_variant, sampling):
-    job = load_job(job_path)
-    return job_pipeline(job, simulate_job(job), llvm_variant, ImageSpec(W, H, SPP, sampling),
-                        threads=1)
+def pipeline_of(llvm_variant, sampling, **ground):
+    """The tests' tiny run (on a ground of ``ground``'s settings)."""
+    world = build.ground(**ground) if ground else build.TRACK
+    return build.pipeline(build.trajectory("tiny", world=world), llvm_variant,
+                          ImageSpec(W, H, SPP, sampling))
 
 
-def test_the_uniform_render_meets_the_mesh_as_before(tiny_job, llvm_variant):
-    job = tiny_job()
-    mixed = pipeline_of(job, llvm_variant, "adaptive")
+def test_the_uniform_render_meets_the_mesh_as_before(llvm_variant):
+    mixed = pipeline_of(llvm_variant, "adaptive")
     assert mixed.renderer.plane is not None
     mixed.linear(5)
     assert mixed.renderer._ground_out                      # out of the BVH while adaptive
     uniform = mixed.linear(5, sampling="uniform")
     assert not mixed.renderer._ground_out
-    alone = pipeline_of(job, llvm_variant, "uniform")
+    alone = pipeline_of(llvm_variant, "uniform")
     assert np.array_equal(uniform, alone.linear(5))
     # and back: the adaptive frame is the same as before the uniform one
     assert np.array_equal(mixed.linear(5), mixed.linear(5, sampling="adaptive"))
 
 
-def test_a_sloped_ground_stays_a_mesh(tiny_job, llvm_variant):
-    pipeline = pipeline_of(tiny_job("ground.kind=\"slope\"", "ground.angle_deg=5"),
-                           llvm_variant, "adaptive")
+def test_a_sloped_ground_stays_a_mesh(llvm_variant):
+    pipeline = pipeline_of(llvm_variant, "adaptive", kind="slope", angle_deg=5.0)
     assert pipeline.renderer.plane is None
     image = pipeline.linear(5)
     assert not pipeline.renderer._ground_out
     assert np.isfinite(image).all() and image.mean() > 0.05
 
 
-def test_the_lines_are_boxed_line_by_line_and_the_centipedes_mesh_by_mesh(tiny_job,
-                                                                         llvm_variant):
-    pipeline = pipeline_of(tiny_job(), llvm_variant, "adaptive")
+def test_the_lines_are_boxed_line_by_line_and_the_centipedes_mesh_by_mesh(llvm_variant):
+    pipeline = pipeline_of(llvm_variant, "adaptive")
     r, scene = pipeline.renderer, pipeline.scene
     frame = scene.frame(7)
     lines = next(m for m in scene.meshes if m.name == "lines")
@@ -78,11 +74,11 @@ def test_the_lines_are_boxed_line_by_line_and_the_centipedes_mesh_by_mesh(tiny_j
         assert inside.any(axis=1).all(), mesh.name          # every vertex in some box
 
 
-def test_the_rays_the_boxes_rule_out_meet_nothing_else(tiny_job, llvm_variant):
+def test_the_rays_the_boxes_rule_out_meet_nothing_else(llvm_variant):
     """The boxes only spare Embree work: frames, and what each pixel's first ray meets (the
     annotations' rays), are the same bits with them and without them; and they do spare it,
     most of a frame's camera rays and shadow rays."""
-    pipeline = pipeline_of(tiny_job(), llvm_variant, "adaptive")
+    pipeline = pipeline_of(llvm_variant, "adaptive")
     r = pipeline.renderer
     mi, dr = r.mi, r.dr
     frames = (0, 5, len(pipeline.scene.cameras) - 1)

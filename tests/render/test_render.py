@@ -5,11 +5,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import DATA
+from helpers import DATA, build
 
-from mukade.jobs.format.loader import load_job, resolve_job_path
-from mukade.jobs.runner.pictures import job_pipeline
-from mukade.jobs.runner.run import simulate_job
 from mukade.render.image import ImageSpec
 from mukade.render.images import read_image, write_image
 from mukade.scene.ground import LINE_WIDTH, START_WIDTH
@@ -28,21 +25,16 @@ REFERENCES = [("verification1", (0, 150, 300)), ("verification2", (150,))]
 MEAN_ERROR, MAX_ERROR = 0.01, 0.35
 
 
-def paper_job(name, overrides=()):
-    job = load_job(resolve_job_path(f"paper/{name}"), list(overrides))
-    return job, simulate_job(job)
-
-
 W, H = 640, 360
 
 
 @pytest.fixture(scope="module")
 def v1_small(llvm_variant):
     """Verification 1 at 640x360, camera fixed over the whole stretch, 4 spp."""
-    job, traj = paper_job("verification1", ["camera.mode=fixed"])
-    pipeline = job_pipeline(job, traj, llvm_variant, ImageSpec(W, H, 4, job.render.sampling),
-                            threads=None)
-    return job, traj, pipeline.scene, pipeline
+    traj = build.trajectory("verification1")
+    pipeline = build.pipeline(traj, llvm_variant, ImageSpec(W, H, 4), threads=None,
+                              camera_mode="fixed")
+    return traj, pipeline.scene, pipeline
 
 
 def keep_mismatch(folder: Path, name: str, image: np.ndarray, ref: Path) -> Path:
@@ -64,10 +56,10 @@ def test_reference_thumbnails(name, frames, sampling, llvm_variant, regen_thumbn
     tests/data/thumbnails. The uniform references are those of the renderer before adaptive
     sampling."""
     import OpenImageIO as oiio
-    job, traj = paper_job(name)
+    traj = build.trajectory(name)
     image = ImageSpec(THUMB_W, THUMB_H, THUMB_SPP, sampling)
     # one thread: the same bits each time
-    pipeline = job_pipeline(job, traj, llvm_variant, image, threads=1, first=frames[0])
+    pipeline = build.pipeline(traj, llvm_variant, image, threads=1, first=frames[0])
     for f in frames:
         image = to_srgb8(pipeline.linear(f))
         ref = THUMBS / sampling / f"{name}_{f:05d}.png"
@@ -91,7 +83,7 @@ def test_reference_thumbnails(name, frames, sampling, llvm_variant, regen_thumbn
 
 
 def test_lines_appear_where_the_camera_projects_them(v1_small):
-    job, traj, scene, pipeline = v1_small
+    traj, scene, pipeline = v1_small
     f = 150
     img = to_srgb8(pipeline.linear(f)).astype(float) / 255.0
     cam = scene.cameras[f]
@@ -114,7 +106,7 @@ def test_lines_appear_where_the_camera_projects_them(v1_small):
 
 
 def test_each_lane_shows_its_model_colour(v1_small):
-    job, traj, scene, pipeline = v1_small
+    traj, scene, pipeline = v1_small
     f = 150
     img = pipeline.linear(f)
     cam = scene.cameras[f]
@@ -132,7 +124,7 @@ def test_each_lane_shows_its_model_colour(v1_small):
 
 
 def test_moving_heads_are_lower_at_ten_seconds(v1_small):
-    job, traj, scene, pipeline = v1_small
+    traj, scene, pipeline = v1_small
     rows = {}
     for f in (150, 300):
         img = pipeline.linear(f)
@@ -148,7 +140,7 @@ def test_moving_heads_are_lower_at_ten_seconds(v1_small):
 
 
 def test_labels_are_drawn(v1_small):
-    job, traj, scene, pipeline = v1_small
+    traj, scene, pipeline = v1_small
     linear = pipeline.linear(150)
     raw = to_srgb8(linear)
     labelled = pipeline.display(150, linear)
@@ -165,10 +157,10 @@ def test_labels_are_drawn(v1_small):
 
 
 def test_scalar_fallback_renders_the_same_scene(scalar_variant, v1_small):
-    job, traj, scene, _ = v1_small
-    pipeline = job_pipeline(job, traj, scalar_variant, ImageSpec(96, 54, 4, job.render.sampling),
-                            threads=None, first=150)
-    assert job.render.sampling == "adaptive" and pipeline.renderer.sampling == "uniform"
+    traj, scene, _ = v1_small
+    pipeline = build.pipeline(traj, scalar_variant, ImageSpec(96, 54, 4, "adaptive"),
+                              threads=None, first=150, camera_mode="fixed")
+    assert pipeline.renderer.sampling == "uniform"
     img = pipeline.linear(150)
     assert img.shape == (54, 96, 3) and np.isfinite(img).all()
     # the ground is dark, the lines bright, the sky (if any) light: a sane range of values
@@ -182,7 +174,7 @@ def test_the_integrator_reads_its_light_from_the_scene(llvm_variant):
     from mukade.scene.frames import Scene, SceneSettings
     from mukade.scene.style import DEFAULT_LIGHT
 
-    job, traj = paper_job("verification1", ["job.duration=1", "stills.times=[]"])
+    traj = build.trajectory("verification1", duration=1.0)
 
     def render(light):
         scene = Scene(traj, SceneSettings(width=64, height=36, light=light))

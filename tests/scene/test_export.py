@@ -4,29 +4,27 @@ tags."""
 
 import json
 import re
-import subprocess
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import ROOT, TESTS
+from helpers import ROOT, TESTS, build
 from helpers.gltf_reader import Glb, threejs_names, threejs_sanitized
 
-from mukade.jobs.runner.cli import main
+from mukade.scene.export import scene_animation
 from mukade.scene.gltf import Y_UP, model_tokens, to_y_up
+from mukade.sim.simulate import sample_times, simulate
 from mukade.sim.trajectory import OPTIONAL, SCHEMA_VERSION, Trajectory
 
 VALIDATOR = ROOT / ".tools" / "gltf-validator" / "node_modules" / "gltf-validator"
 
 
 @pytest.fixture(scope="module")
-def exported(module_job, tmp_path_factory):
-    """The tiny job simulated with the animation and per-frame GLBs exported."""
-    out = tmp_path_factory.mktemp("export") / "run"
-    job = module_job("job.duration=2")
-    assert main(["simulate", str(job), "--out", str(out), "--export-animation",
-                 "--export-meshes", "glb", "-q"]) == 0
-    return out, Trajectory.load(out / "trajectory.npz")
+def exported(tmp_path_factory):
+    """The tests' tiny run for 2 s, its animation and per-frame GLBs exported."""
+    traj = build.trajectory("tiny", duration=2.0)
+    return build.export(traj, tmp_path_factory.mktemp("export") / "run"), traj
 
 
 def validate(*files: Path) -> list[dict]:
@@ -151,14 +149,13 @@ def test_model_names_survive_three_js_and_are_unique(labels, tokens):
     assert all(threejs_sanitized(n) == n for n in names)
 
 
-def test_hostile_labels_give_unique_names_that_three_js_keeps(module_job, tmp_path):
+def test_hostile_labels_give_unique_names_that_three_js_keeps():
     """Labels that meet once written as names: the animation's nodes are unique all the same
     and three.js keeps every one."""
-    job = module_job("job.duration=0.5", "models[0].label=A", "models[1].label=A segment00",
-                     name="hostile.toml")
-    out = tmp_path / "run"
-    assert main(["simulate", str(job), "--out", str(out), "--export-animation", "-q"]) == 0
-    glb = Glb((out / "animation.glb").read_bytes())
+    a, d = build.models("tiny")
+    models = [replace(a, label="A"), replace(d, label="A segment00")]
+    traj = simulate(models, sample_times(0.5, 10), 10)
+    glb = Glb(scene_animation(build.scene(traj, 64, 36)))
     assert len(glb.names) == len(glb.gltf.nodes)
     assert threejs_names(glb.gltf) == glb.names
     assert "A_segment00-2_segment00_left_foot" in glb.names
@@ -218,79 +215,3 @@ def test_a_newer_trajectory_is_refused_with_a_reason(exported, tmp_path):
     np.savez(path, **arrays)
     with pytest.raises(ValueError, match="schema version"):
         Trajectory.load(path)
-    code = main(["plot", str(tmp_path / "x")])        # no trajectory at all: a clear error
-    assert code == 2
-
-
-def test_a_damaged_trajectory_gets_one_clear_line(exported, tmp_path, capsys):
-    out, _ = exported
-    good = (out / "trajectory.npz").read_bytes()
-    with np.load(out / "trajectory.npz") as data:
-        arrays = {k: data[k] for k in data.files if k != "phase"}
-    cases = {"junk": "not a numpy .npz archive", "cut": "a damaged .npz archive",
-             "missing": "no array phase; expected every array of docs/trajectory.md",
-             "single": "a single numpy array", "newer": "schema version",
-             "objects": "array phase holds Python objects",
-             "header": "a damaged .npz archive (array phase: "}
-    for name, why in cases.items():
-        run = tmp_path / name
-        run.mkdir()
-        path = run / "trajectory.npz"
-        if name == "junk":
-            path.write_bytes(b"hello")
-        elif name == "cut":
-            path.write_bytes(good[:5000])
-        elif name == "missing":
-            np.savez(path, **arrays)
-        elif name == "single":
-            with path.open("wb") as fh:
-                np.save(fh, np.zeros(3))
-        elif name == "objects":
-            np.savez(path, **arrays, phase=np.array([{}], dtype=object))
-        elif name == "header":                         # a zip whose array has a bad header
-            import zipfile
-            with zipfile.ZipFile(path, "w") as archive:
-                archive.writestr("phase.npy", b"\x93NUMPY\x01\x00\x10\x00{garbage}      \n"
-                                 + b"x" * 10)
-        else:
-            np.savez(path, **{**arrays, "phase": 0, "schema_version": SCHEMA_VERSION + 1})
-        assert main(["plot", str(run)]) == 1
-        err = capsys.readouterr().err.strip()
-        assert err.count(str(path)) == 1 and why in err, err
-        assert len(err.splitlines()) == 1 and "internal error" not in err, err
-        assert not (run / "plots").exists()
-
-
-def test_exr_frames_carry_the_camera_and_the_time(tiny_job, tmp_path, llvm_variant):
-    import OpenImageIO as oiio
-
-    from mukade.jobs.format.loader import load_job
-    from mukade.jobs.runner.pictures import job_scene
-    out = tmp_path / "run"
-    job = tiny_job("render.keep_exr=true", "video.enabled=false")
-    assert main(["run", str(job), "--out", str(out), "-q"]) == 0
-    spec = oiio.ImageBuf(str(out / "raw" / "frame_00004.exr")).spec()
-    assert spec.getattribute("mukade:frame") == 4
-    assert spec.getattribute("mukade:time_s") == pytest.approx(0.4)
-    assert spec.getattribute("mukade:fov_x_deg") == pytest.approx(40.0)
-    traj = Trajectory.load(out / "trajectory.npz")
-    scene = job_scene(load_job(job), traj, 160, 90)
-    cam = scene.cameras[4]
-    w2c = np.array(spec.getattribute("worldToCamera")).reshape(4, 4).T   # row vectors -> columns
-    assert np.allclose(w2c, np.linalg.inv(cam.to_world()), atol=1e-5)
-    w2s = np.array(spec.getattribute("worldToScreen")).reshape(4, 4).T
-    point = traj.body_position[0, 4, 2]
-    h = w2s @ np.append(point, 1.0)
-    (px, py), _ = cam.project(point)
-    assert h[0] / h[3] == pytest.approx((px - 80) / 80, abs=1e-4)
-    assert h[1] / h[3] == pytest.approx((45 - py) / 80, abs=1e-4)
-
-
-def test_the_video_is_tagged_bt709(tiny_job, tmp_path, llvm_variant):
-    import imageio_ffmpeg
-    out = tmp_path / "run"
-    assert main(["run", str(tiny_job()), "--out", str(out), "-q"]) == 0
-    res = subprocess.run([imageio_ffmpeg.get_ffmpeg_exe(), "-hide_banner", "-i",
-                          str(out / "video.mp4")], capture_output=True, text=True)
-    video = next(line for line in res.stderr.splitlines() if "Video:" in line)
-    assert "yuv420p(tv, bt709" in video and "unknown" not in video, video

@@ -6,24 +6,20 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from helpers import build
 from helpers.gltf_reader import Glb
 from test_export import validate
 
-from mukade.jobs.runner.cli import main
 from mukade.scene.frames import Scene, SceneSettings
 from mukade.scene.gltf import to_y_up
-from mukade.sim.trajectory import Trajectory
 from mukade.sim.world import world_of
 
 
 @pytest.fixture(scope="module")
-def slope_run(module_job, tmp_path_factory):
-    out = tmp_path_factory.mktemp("world") / "run"
-    job = module_job("job.duration=2", "ground.kind=slope", "ground.angle_deg=6",
-                     "path.kind=arc", "path.radius=25", name="slope.toml")
-    assert main(["simulate", str(job), "--out", str(out), "--export-animation",
-                 "--export-meshes", "glb", "-q"]) == 0
-    return out, Trajectory.load(out / "trajectory.npz")
+def slope_run(tmp_path_factory):
+    """The tests' tiny run for 2 s up a 6 degree slope round an arc of 25 m, exported."""
+    traj = build.trajectory("tiny", duration=2.0, world=build.SLOPE_ARC)
+    return build.export(traj, tmp_path_factory.mktemp("world") / "run"), traj
 
 
 def test_the_scene_drapes_the_ground_and_marks_the_course(slope_run):

@@ -88,10 +88,3 @@ def test_physics_legs_take_the_duty_factor_as_servo_targets():
         measured.append(run_metrics(traj).models[0].duty_factor)
     assert measured[0] < measured[1]
     assert 0.5 <= measured[0] < 0.65 and 0.75 <= measured[1] < 0.9
-
-
-def test_ik_legs_refuse_another_duty_factor(tiny_job, capsys):
-    from mukade.jobs.runner.cli import main
-    assert main(["simulate", str(tiny_job("gait.duty_factor=0.7")), "-q"]) == 2
-    assert "gait.duty_factor: duty_factor 0.7 with IK legs" in capsys.readouterr().err
-    assert main(["simulate", str(tiny_job("gait.duty_factor=0.7", "gait.legs=fk")), "-q"]) == 0

@@ -14,8 +14,6 @@ import numpy as np
 import pytest
 
 from mukade.analysis.metrics import run_metrics
-from mukade.errors import MukadeError
-from mukade.jobs.format.loader import load_job
 from mukade.sim.friction import dry_median, dry_median_path
 from mukade.sim.model import Dimensions, GaitSettings, ModelSpec
 from mukade.sim.posture import swing_problem
@@ -179,16 +177,6 @@ def test_a_direct_wave_runs_tail_to_head_with_the_retrograde_lag_negated(legs):
                                               rel=0.01 if legs == "fk" else 0.05)
 
 
-def test_a_direct_wave_is_refused_for_ik_legs_and_counts_its_waves_positive(tiny_job, capsys):
-    from mukade.jobs.runner.cli import main
-    assert main(["simulate", str(tiny_job("gait.wave_direction=direct")), "-q"]) == 2
-    said = capsys.readouterr().err
-    assert "gait.wave_direction: wave_direction \"direct\" with IK legs" in said
-    assert main(["simulate", str(tiny_job("gait.wave_direction=direct", "gait.legs=fk",
-                                          "gait.leg_waves=-1")), "-q"]) == 2
-    assert "gait.leg_waves: leg_waves -1 with wave_direction" in capsys.readouterr().err
-
-
 def test_one_segment_with_fk_legs_is_the_thesis_head():
     """A lone segment pivots exactly about its stance foot (eq. 3.6), like the IK head."""
     dims = Dimensions(segments=1)
@@ -299,18 +287,6 @@ def test_an_ik_lane_beside_fk_lanes_is_unchanged():
                  "ik_residual"):
         a, b = getattr(alone, name)[0], getattr(mixed, name)[0]
         assert np.array_equal(a, b, equal_nan=True), name
-
-
-def test_the_job_keys(tiny_job):
-    job = load_job(tiny_job("models[1].gait.legs=fk", "models[1].gait.leg_waves=2",
-                            "models[1].gait.friction=viscous"))
-    a, d = job.model_specs()
-    assert a.gait.legs == "ik" and d.gait.legs == "fk"
-    assert d.gait.leg_waves == 2.0 and d.gait.friction == "viscous"
-    with pytest.raises(MukadeError, match="gait.legs: 'FK' .* is not a valid choice"):
-        load_job(tiny_job("gait.legs=FK"))
-    with pytest.raises(MukadeError, match="the legs cannot stand: a swinging foot of FK legs"):
-        load_job(tiny_job("gait.legs=fk", "gait.swing_height=0"))
 
 
 def test_fk_swing_needs_clearance():

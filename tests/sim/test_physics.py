@@ -102,19 +102,6 @@ def test_the_elliptic_cone_holds_the_body_up_where_the_pyramid_cannot():
             assert carried < 0.7
 
 
-def test_a_friction_the_pyramidal_cone_cannot_hold_is_refused(tiny_job, tmp_path, capsys):
-    from mukade.jobs.runner.cli import main
-    out = tmp_path / "out"
-    assert main(["simulate", str(tiny_job("gait.legs=physics", "physics.friction=5")),
-                 "--out", str(out), "-q"]) == 2
-    said = capsys.readouterr().err
-    assert "physics.friction: friction 5 with the pyramidal cone" in said
-    assert 'physics.cone = "elliptic"' in said and not out.exists()
-    assert main(["simulate", str(tiny_job("gait.legs=physics", "physics.friction=5",
-                                          "physics.cone=elliptic", "job.duration=0.3")),
-                 "--out", str(out), "-q"]) == 0
-
-
 def test_the_same_run_is_the_same_bits():
     """Determinism on this machine."""
     a = simulate_physics(spec(), sample_times(1.0, FPS))
@@ -169,22 +156,6 @@ def test_a_trajectory_of_an_earlier_mukade_has_no_legs_and_still_reads(tmp_path)
     assert old.legs is None and controller(old, 0) == "fk"
 
 
-def test_a_run_writes_each_physics_models_mjcf(tmp_path):
-    import mujoco
-
-    from mukade.jobs.runner.cli import main
-    job = tmp_path / "job.toml"
-    job.write_text('[job]\nname = "p"\nduration = 1.0\nfps = 10\n[plots]\nenabled = false\n'
-                   '[gait]\nlegs = "physics"\n[physics]\nfriction = 1.0\n'
-                   '[[models]]\nlabel = "A B"\nwalk = 0.5\nundulation = 0.5\n')
-    out = tmp_path / "out"
-    assert main(["simulate", str(job), "--out", str(out), "-q"]) == 0
-    xml = (out / "physics" / "00_A_B.xml").read_text()
-    model = mujoco.MjModel.from_xml_string(xml)
-    assert model.nu == 21 * 6 + 20                  # a servo per leg joint and yaw joint
-    assert 'friction="1 0.005 0.0001"' in xml
-
-
 def test_the_physics_metrics_of_a_run():
     """metrics.json's physics figures: at the video's 30 frames a second the feet's frame
     means carry the weight within 5 % over the settled cycles, the servos track within 2
@@ -205,43 +176,3 @@ def test_the_physics_metrics_of_a_run():
     assert all(math.isnan(getattr(f, k)) for k in ("foot_force_max_n", "weight_carried",
                                                     "tracking_error_rms_deg",
                                                     "cost_of_transport"))
-
-
-@pytest.mark.parametrize("name, verification", [("physics", "verification1"),
-                                                ("physics2", "verification2"),
-                                                ("physics3", "verification3")])
-def test_the_paper_physics_jobs_set_each_verifications_mixes_and_each_lanes_friction(
-        name, verification):
-    """jobs/paper/physics.toml, physics2.toml, physics3.toml: each verification's mixes
-    (and the thesis' distances) with IK, FK and physics legs at three frictions, each lane's
-    friction its own [models.physics]."""
-    from mukade.jobs.format.loader import load_job, resolve_job_path
-    job = load_job(resolve_job_path(f"paper/{name}"))
-    thesis = load_job(resolve_job_path(f"paper/{verification}")).models
-    specs = job.model_specs()
-    assert len(specs) == 5 * len(thesis)
-    got = {s.label: (s.gait.legs, s.physics.friction) for s in specs}
-    for m in thesis:
-        lanes = {kind: next(x for x in job.models if x.label == f"{m.label} {kind}")
-                 for kind in ("IK", "FK", "0.3", "0.6", "1.0")}
-        for lane in lanes.values():
-            assert (lane.walk, lane.undulation) == (m.walk, m.undulation)
-            if not math.isnan(m.paper_distance):
-                assert lane.paper_distance == m.paper_distance
-        assert got[f"{m.label} IK"][0] == "ik" and got[f"{m.label} FK"][0] == "fk"
-        assert got[f"{m.label} 0.3"] == ("physics", 0.3)
-        assert got[f"{m.label} 1.0"] == ("physics", 1.0)
-        assert got[f"{m.label} IK"][1] == PhysicsSettings().friction  # the job's own [physics]
-
-
-def test_without_mujoco_a_physics_run_says_so_in_one_line(tiny_job, tmp_path, capsys,
-                                                          monkeypatch):
-    import sys
-
-    from mukade.jobs.runner.cli import main
-    monkeypatch.setitem(sys.modules, "mujoco", None)          # import mujoco now fails
-    out = tmp_path / "out"
-    assert main(["simulate", str(tiny_job("gait.legs=physics")), "--out", str(out),
-                 "-q"]) == 1
-    said = capsys.readouterr().err.strip().splitlines()
-    assert len(said) == 1 and "needs the mujoco package" in said[0] and "run `make`" in said[0]

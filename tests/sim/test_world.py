@@ -18,7 +18,6 @@ import numpy as np
 import pytest
 
 from mukade.analysis.metrics import course_offset, run_metrics
-from mukade.jobs.format.heights import read_heights
 from mukade.sim.course import Course, PathSpec
 from mukade.sim.model import GaitSettings, ModelSpec
 from mukade.sim.simulate import sample_times, simulate
@@ -225,36 +224,6 @@ def test_steps_rise_by_their_height_every_tread():
     assert np.allclose(t.height(0.0, y), [0.0, 0.0, 0.2, 0.2, 0.4, 0.4, 0.0])
     fine = t.height(0.0, np.linspace(0, 20, 20001))
     assert np.abs(np.diff(fine)).max() < 0.01                   # continuous risers
-
-
-def test_a_height_map_reads_back_its_heights(tmp_path):
-    import OpenImageIO as oiio
-
-    rows, cols = 40, 30
-    v, u = np.mgrid[0:rows, 0:cols]
-    values = ((u * 7 + v * 13) % 50 / 49.0).astype(np.float32)
-    path = tmp_path / "map.png"
-    out = oiio.ImageOutput.create(str(path))
-    out.open(str(path), oiio.ImageSpec(cols, rows, 1, oiio.UINT16))
-    out.write_image(values[..., None])
-    out.close()
-    spec = GroundSpec("heightfield", file="map.png", cell=0.5, scale=2.0, origin=(-5.0, -3.0))
-    job = str(tmp_path / "job.toml")                  # (the maps are named from its folder)
-    t = Terrain(spec, read_heights("map.png", job, 2.0, 10**6)[0])
-    # pixel (row r from the top, column c) lies at x = -5 + 0.5 c, y = -3 + 0.5 (rows - 1 - r)
-    r, c = 10, 17
-    expected = 2.0 * round(float(values[r, c]) * 65535) / 65535
-    assert float(t.height(-5.0 + 0.5 * c, -3.0 + 0.5 * (rows - 1 - r))) == \
-        pytest.approx(expected, abs=1e-9)
-    with pytest.raises(ValueError, match="16-bit"):
-        out8 = tmp_path / "eight.png"
-        o = oiio.ImageOutput.create(str(out8))
-        o.open(str(out8), oiio.ImageSpec(4, 4, 1, oiio.UINT8))
-        o.write_image(np.zeros((4, 4), np.float32))
-        o.close()
-        read_heights("eight.png", job, 1.0, 10**6)
-    with pytest.raises(ValueError, match="no heights"):
-        Terrain(spec)
 
 
 def test_a_world_survives_the_trajectory_file(tmp_path):

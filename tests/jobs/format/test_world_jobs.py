@@ -8,8 +8,10 @@ import json
 import numpy as np
 import pytest
 
+from mukade.jobs.format.heights import read_heights
 from mukade.jobs.format.loader import load_job
 from mukade.jobs.runner.cli import main
+from mukade.sim.terrain import GroundSpec, Terrain
 from mukade.sim.trajectory import Trajectory
 from mukade.sim.world import world_of
 
@@ -88,3 +90,33 @@ def test_the_examples_validate(name):
     job = load_job(resolve_job_path(f"examples/{name}"))
     assert job.models
     assert job.world().plain == (name == "millipede")         # its gaits differ, not its world
+
+
+def test_a_height_map_reads_back_its_heights(tmp_path):
+    import OpenImageIO as oiio
+
+    rows, cols = 40, 30
+    v, u = np.mgrid[0:rows, 0:cols]
+    values = ((u * 7 + v * 13) % 50 / 49.0).astype(np.float32)
+    path = tmp_path / "map.png"
+    out = oiio.ImageOutput.create(str(path))
+    out.open(str(path), oiio.ImageSpec(cols, rows, 1, oiio.UINT16))
+    out.write_image(values[..., None])
+    out.close()
+    spec = GroundSpec("heightfield", file="map.png", cell=0.5, scale=2.0, origin=(-5.0, -3.0))
+    job = str(tmp_path / "job.toml")                  # (the maps are named from its folder)
+    t = Terrain(spec, read_heights("map.png", job, 2.0, 10**6)[0])
+    # pixel (row r from the top, column c) lies at x = -5 + 0.5 c, y = -3 + 0.5 (rows - 1 - r)
+    r, c = 10, 17
+    expected = 2.0 * round(float(values[r, c]) * 65535) / 65535
+    assert float(t.height(-5.0 + 0.5 * c, -3.0 + 0.5 * (rows - 1 - r))) == \
+        pytest.approx(expected, abs=1e-9)
+    with pytest.raises(ValueError, match="16-bit"):
+        out8 = tmp_path / "eight.png"
+        o = oiio.ImageOutput.create(str(out8))
+        o.open(str(out8), oiio.ImageSpec(4, 4, 1, oiio.UINT8))
+        o.write_image(np.zeros((4, 4), np.float32))
+        o.close()
+        read_heights("eight.png", job, 1.0, 10**6)
+    with pytest.raises(ValueError, match="no heights"):
+        Terrain(spec)

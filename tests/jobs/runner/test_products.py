@@ -1,0 +1,134 @@
+"""What a run writes beside its trajectory, as each product's own tool reads it: the physics
+models' MJCF, metrics.json's order, the EXR frames' camera, the video's colour tags; and what a
+command says of a damaged or missing input."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+
+import numpy as np
+import pytest
+from helpers import build
+
+from mukade.jobs.runner.cli import main
+from mukade.sim.trajectory import SCHEMA_VERSION, Trajectory
+
+
+def test_a_run_writes_each_physics_models_mjcf(tmp_path):
+    import mujoco
+
+    job = tmp_path / "job.toml"
+    job.write_text('[job]\nname = "p"\nduration = 1.0\nfps = 10\n[plots]\nenabled = false\n'
+                   '[gait]\nlegs = "physics"\n[physics]\nfriction = 1.0\n'
+                   '[[models]]\nlabel = "A B"\nwalk = 0.5\nundulation = 0.5\n')
+    out = tmp_path / "out"
+    assert main(["simulate", str(job), "--out", str(out), "-q"]) == 0
+    xml = (out / "physics" / "00_A_B.xml").read_text()
+    model = mujoco.MjModel.from_xml_string(xml)
+    assert model.nu == 21 * 6 + 20                  # a servo per leg joint and yaw joint
+    assert 'friction="1 0.005 0.0001"' in xml
+
+
+def test_without_mujoco_a_physics_run_says_so_in_one_line(tiny_job, tmp_path, capsys,
+                                                          monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "mujoco", None)          # import mujoco now fails
+    out = tmp_path / "out"
+    assert main(["simulate", str(tiny_job("gait.legs=physics")), "--out", str(out),
+                 "-q"]) == 1
+    said = capsys.readouterr().err.strip().splitlines()
+    assert len(said) == 1 and "needs the mujoco package" in said[0] and "run `make`" in said[0]
+
+
+def test_metrics_json_holds_the_records_in_order(tiny_job, tmp_path):
+    """metrics.json of a run is its metrics' JSON (RunMetrics.as_json, whose order of
+    fields tests/analysis/test_metrics.py holds), the job's name and the thesis' distances
+    beside them, NaN as null."""
+    from mukade.analysis.metrics import run_metrics
+    from mukade.files import json_safe
+    out = tmp_path / "out"
+    assert main(["simulate", str(tiny_job()), "--out", str(out), "-q"]) == 0
+    metrics = run_metrics(Trajectory.load(out / "trajectory.npz"))
+    written = json.loads((out / "metrics.json").read_text())
+    assert written == json.loads(json.dumps(json_safe(metrics.as_json("tiny", {}))))
+
+
+def test_a_missing_trajectory_is_a_clear_error(tmp_path, capsys):
+    assert main(["plot", str(tmp_path / "x")]) == 2            # no trajectory at all
+    assert "no trajectory.npz" in capsys.readouterr().err
+
+
+def test_a_damaged_trajectory_gets_one_clear_line(tmp_path, capsys):
+    out = build.export(build.trajectory("tiny"), tmp_path / "good")
+    good = (out / "trajectory.npz").read_bytes()
+    with np.load(out / "trajectory.npz") as data:
+        arrays = {k: data[k] for k in data.files if k != "phase"}
+    cases = {"junk": "not a numpy .npz archive", "cut": "a damaged .npz archive",
+             "missing": "no array phase; expected every array of docs/trajectory.md",
+             "single": "a single numpy array", "newer": "schema version",
+             "objects": "array phase holds Python objects",
+             "header": "a damaged .npz archive (array phase: "}
+    for name, why in cases.items():
+        run = tmp_path / name
+        run.mkdir()
+        path = run / "trajectory.npz"
+        if name == "junk":
+            path.write_bytes(b"hello")
+        elif name == "cut":
+            path.write_bytes(good[:5000])
+        elif name == "missing":
+            np.savez(path, **arrays)
+        elif name == "single":
+            with path.open("wb") as fh:
+                np.save(fh, np.zeros(3))
+        elif name == "objects":
+            np.savez(path, **arrays, phase=np.array([{}], dtype=object))
+        elif name == "header":                         # a zip whose array has a bad header
+            import zipfile
+            with zipfile.ZipFile(path, "w") as archive:
+                archive.writestr("phase.npy", b"\x93NUMPY\x01\x00\x10\x00{garbage}      \n"
+                                 + b"x" * 10)
+        else:
+            np.savez(path, **{**arrays, "phase": 0, "schema_version": SCHEMA_VERSION + 1})
+        assert main(["plot", str(run)]) == 1
+        err = capsys.readouterr().err.strip()
+        assert err.count(str(path)) == 1 and why in err, err
+        assert len(err.splitlines()) == 1 and "internal error" not in err, err
+        assert not (run / "plots").exists()
+
+
+def test_exr_frames_carry_the_camera_and_the_time(tiny_job, tmp_path, llvm_variant):
+    import OpenImageIO as oiio
+
+    from mukade.jobs.format.loader import load_job
+    from mukade.jobs.runner.pictures import job_scene
+    out = tmp_path / "run"
+    job = tiny_job("render.keep_exr=true", "video.enabled=false")
+    assert main(["run", str(job), "--out", str(out), "-q"]) == 0
+    spec = oiio.ImageBuf(str(out / "raw" / "frame_00004.exr")).spec()
+    assert spec.getattribute("mukade:frame") == 4
+    assert spec.getattribute("mukade:time_s") == pytest.approx(0.4)
+    assert spec.getattribute("mukade:fov_x_deg") == pytest.approx(40.0)
+    traj = Trajectory.load(out / "trajectory.npz")
+    scene = job_scene(load_job(job), traj, 160, 90)
+    cam = scene.cameras[4]
+    w2c = np.array(spec.getattribute("worldToCamera")).reshape(4, 4).T   # row vectors -> columns
+    assert np.allclose(w2c, np.linalg.inv(cam.to_world()), atol=1e-5)
+    w2s = np.array(spec.getattribute("worldToScreen")).reshape(4, 4).T
+    point = traj.body_position[0, 4, 2]
+    h = w2s @ np.append(point, 1.0)
+    (px, py), _ = cam.project(point)
+    assert h[0] / h[3] == pytest.approx((px - 80) / 80, abs=1e-4)
+    assert h[1] / h[3] == pytest.approx((45 - py) / 80, abs=1e-4)
+
+
+def test_the_video_is_tagged_bt709(tiny_job, tmp_path, llvm_variant):
+    import imageio_ffmpeg
+    out = tmp_path / "run"
+    assert main(["run", str(tiny_job()), "--out", str(out), "-q"]) == 0
+    res = subprocess.run([imageio_ffmpeg.get_ffmpeg_exe(), "-hide_banner", "-i",
+                          str(out / "video.mp4")], capture_output=True, text=True)
+    video = next(line for line in res.stderr.splitlines() if "Video:" in line)
+    assert "yuv420p(tv, bt709" in video and "unknown" not in video, video
