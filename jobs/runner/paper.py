@@ -20,7 +20,7 @@ from mukade.errors import bad_input, cannot_read
 from mukade.jobs.engine.console import Console
 from mukade.jobs.engine.executors import RunOptions
 from mukade.jobs.engine.outputs import OutputDir
-from mukade.jobs.format.job import Job
+from mukade.jobs.format.job import Job, still_frame
 from mukade.jobs.format.loader import load_job, resolve_job_path
 from mukade.names import still_path
 from mukade.report import plots
@@ -34,7 +34,6 @@ from mukade.report.paper import (
 )
 from mukade.sim.controllers import names
 
-from .pictures import still_frame
 from .run import RunResult, execute
 
 #: the runs: (job, whether its stills are figures)

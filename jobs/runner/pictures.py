@@ -28,7 +28,8 @@ from mukade.jobs.engine.overlap import Behind
 from mukade.jobs.engine.progress import Progress
 from mukade.jobs.engine.provenance import package_versions, source_key
 from mukade.jobs.engine.records import STATE_DIR, worker_recorder
-from mukade.jobs.format.job import Job, still_frame
+from mukade.jobs.format.job import Job
+from mukade.jobs.format.plan import PicturePlan, picture_plan
 from mukade.names import frame_name, frame_path, mesh_path, raw_path, still_path, truth_files
 from mukade.render import backend, composite
 from mukade.render.annotate import Annotator, truth_legend, truth_writes
@@ -37,20 +38,14 @@ from mukade.render.images import read_image, remove_partial, write_image
 from mukade.render.pipeline import FramePipeline, exr_metadata
 from mukade.render.video import VideoWriter
 from mukade.report import trackers
-from mukade.scene import style
 from mukade.scene.export import frame_mesh_bytes, frame_parts, scene_animation
-from mukade.scene.frames import Scene, SceneSettings
+from mukade.scene.frames import Scene
 from mukade.scene.gltf import trajectory_tokens
 from mukade.sim.trajectory import Trajectory
 
 THUMB_WIDTH = 240
 #: frames per chunk of work handed to a worker
 FRAMES_PER_CHUNK = 12
-#: the job's settings that do not change a frame's pixels (a height map's name: its content
-#: is in the job's ``inputs``)
-NOT_PIXELS = {"job": ("name", "title"), "render": ("frames", "keep_exr"), "ground": ("file",),
-              "stills": None, "video": None, "plots": None, "export": None,
-              "annotations": None}
 #: the packages whose source decides a frame's pixels, and the libraries that do
 PIXEL_PACKAGES = ("mukade.sim", "mukade.scene", "mukade.render", "mukade.jobs.format")
 PIXEL_LIBRARIES = ("mitsuba", "drjit", "numpy", "OpenImageIO", "trimesh")
@@ -66,55 +61,30 @@ FRAME_GROUPS = (("frames/", "frames/", "display frames, frame_NNNNN.png"),
                 ("depth/", "depth/", "depth of each frame (metres along the view, EXR)"))
 
 
-def scene_settings(job: Job, width: int, height: int) -> SceneSettings:
-    """What a job's pictures show: its colours, lanes and camera settings."""
-    cam, look = job.camera, job.look
-    colour = style.parse_colour
-    return SceneSettings(width=width, height=height, colours=tuple(m.colour for m in job.models),
-                         lane_spacing=job.lanes.spacing, camera_mode=cam.mode,
-                         tilt_deg=cam.tilt_deg, fov_deg=cam.fov_deg, distance=cam.distance,
-                         light=style.light_of(look.sun_elevation_deg, look.sun_azimuth_deg,
-                                              look.sun_strength, look.sky,
-                                              look.sky_colour and colour(look.sky_colour)),
-                         ground=colour(look.ground_colour) if look.ground_colour
-                         else style.GROUND)
-
-
-def job_scene(job: Job, traj: Trajectory, width: int, height: int) -> Scene:
-    """The scene of a job's pictures (:func:`scene_settings`)."""
-    return Scene(traj, scene_settings(job, width, height))
-
-
 def job_pipeline(job: Job, traj: Trajectory, variant: str, image: ImageSpec | None = None,
                  *, threads: int | None = 1, first: int = 0) -> FramePipeline:
-    """The frame pipeline of a job's pictures: its scene, its image (or ``image``), its labels
+    """The frame pipeline of a job's pictures (:func:`plan_pipeline` of its plan)."""
+    return plan_pipeline(picture_plan(job), traj, variant, image, threads=threads, first=first)
+
+
+def plan_pipeline(plan: PicturePlan, traj: Trajectory, variant: str,
+                  image: ImageSpec | None = None, *, threads: int | None = 1,
+                  first: int = 0) -> FramePipeline:
+    """The frame pipeline of a run's pictures: its scene, its image (or ``image``), its labels
     and seed (see :class:`mukade.render.pipeline.FramePipeline`)."""
-    image = image or job.render.image()
-    return FramePipeline(job_scene(job, traj, image.width, image.height), variant, image,
-                         labels=job.render.labels,
-                         seed=job.render.seed, threads=threads, first=first)
+    image = image or plan.image
+    return FramePipeline(Scene(traj, plan.sized(image.width, image.height)), variant, image,
+                         labels=plan.labels, seed=plan.seed, threads=threads, first=first)
 
 
-def pixel_settings(job: Job) -> dict:
-    """The resolved job without what does not affect a frame's pixels."""
-    settings = job.to_dict()
-    for section, keys in NOT_PIXELS.items():
-        if keys is None:
-            settings.pop(section, None)
-        else:
-            for key in keys:
-                settings.get(section, {}).pop(key, None)
-    return settings
-
-
-def frame_key_base(job: Job, variant: str, image: ImageSpec) -> str:
-    """The ledger's key base of a job's frames: a hash of all that decides their pixels (the
+def frame_key_base(plan: PicturePlan, variant: str, image: ImageSpec) -> str:
+    """The ledger's key base of a run's frames: a hash of all that decides their pixels (the
     job's pixel settings and its scene's, the renderer's, the libraries' versions and the
     source of :data:`PIXEL_PACKAGES`)."""
     versions = package_versions(PIXEL_LIBRARIES)
     versions.pop("python")
-    material = {"settings": pixel_settings(job), "variant": variant,
-                "scene": dataclasses.asdict(scene_settings(job, image.width, image.height)),
+    material = {"settings": plan.pixels, "variant": variant,
+                "scene": dataclasses.asdict(plan.sized(image.width, image.height)),
                 "image": [image.width, image.height, image.spp], "sampling": image.sampling,
                 "versions": versions,
                 "code": source_key(PIXEL_PACKAGES)}
@@ -137,11 +107,11 @@ class PictureResult:
     resumed: int = 0
 
 
-def export_meshes(job: Job, traj: Trajectory, out: OutputDir, fmt: str, frames=None,
+def export_meshes(plan: PicturePlan, traj: Trajectory, out: OutputDir, fmt: str, frames=None,
                   log=None) -> int:
     """Write ``meshes/frame_NNNNN.<fmt>`` for each frame (default: every frame of the run)."""
-    scene = job_scene(job, traj, 64, 36)
-    frames = range(job.info.frames) if frames is None else frames
+    scene = Scene(traj, plan.sized(64, 36))
+    frames = range(plan.frames) if frames is None else frames
     progress = Progress(len(frames), f"exporting {fmt}", stream=log or sys.stderr)
     contents, tokens = {}, trajectory_tokens(traj)
     for f in frames:
@@ -154,28 +124,25 @@ def export_meshes(job: Job, traj: Trajectory, out: OutputDir, fmt: str, frames=N
     return len(frames)
 
 
-def export_animation(job: Job, traj: Trajectory, out: OutputDir) -> int:
+def export_animation(plan: PicturePlan, traj: Trajectory, out: OutputDir) -> int:
     """Write ``animation.glb``: the whole run as one animated glTF; returns its size."""
-    data = scene_animation(job_scene(job, traj, 64, 36))
+    data = scene_animation(Scene(traj, plan.sized(64, 36)))
     out.write_bytes("animation.glb", data)
     return len(data)
 
 
 @dataclass(frozen=True)
 class RenderPlan:
-    """Everything a frame worker needs (pickled to worker processes and actors): the job and
-    its simulated trajectory, not the job file."""
+    """Everything a frame worker needs (pickled to worker processes and actors): the plan of
+    the run's pictures and its simulated trajectory, not the job."""
 
-    job: Job
+    pictures: PicturePlan
     traj: Trajectory
     variant: str
     image: ImageSpec                   # as the variant renders it
     out_root: str = "."
     primary: dict | None = None        # sample -> path (under out_root) of its display image
-    raw: bool = False                  # also keep the linear render as raw/frame_NNNNN.exr
     folders: dict | None = None        # the run's folders (relative) -> their inodes
-    annotations: bool = False          # annotations.enabled: ground truth for trackers
-    depth: bool = False                # annotations.depth: with depth images
     overlap: int = 0                   # frames composited and written behind the one traced
 
 
@@ -185,10 +152,12 @@ class FrameWorker:
 
     def __init__(self, plan: RenderPlan):
         self.plan = plan
-        self.pipeline = job_pipeline(plan.job, plan.traj, plan.variant, plan.image, threads=1)
+        self.pipeline = plan_pipeline(plan.pictures, plan.traj, plan.variant, plan.image,
+                                      threads=1)
         self.folders = HeldFolders(Path(plan.out_root), plan.folders)
-        self.annotator = (Annotator(self.pipeline.renderer, self.pipeline.scene, plan.depth)
-                          if plan.annotations else None)
+        ann = plan.pictures.annotations
+        self.annotator = (Annotator(self.pipeline.renderer, self.pipeline.scene, ann.depth)
+                          if ann is not None else None)
 
     @staticmethod
     def on_stop() -> None:
@@ -199,7 +168,7 @@ class FrameWorker:
         ``frames``, written and verified. The files go into folders the run made (a folder
         that vanished is an error, never made again) through the run's own temporaries. A
         frame is traced while the one before is composited and written (``plan.overlap``)."""
-        out, annotated = [], self.plan.job.info.frames if self.annotator else 0
+        out, annotated = [], self.plan.pictures.frames if self.annotator else 0
         with Behind(self.plan.overlap) as behind:
             for f in frames:
                 frame, linear, stages = self.pipeline.rendered(f)
@@ -218,10 +187,11 @@ class FrameWorker:
         plan, t0 = self.plan, time.perf_counter()
         display = self.pipeline.display_of(frame, linear)
         t1 = time.perf_counter()
-        files = ([(raw_path(f), linear,
-                   {"attributes": exr_metadata(self.pipeline.scene, f)})] if plan.raw else [])
+        files = ([(raw_path(f), linear, {"attributes": exr_metadata(self.pipeline.scene, f)})]
+                 if plan.pictures.keep_exr else [])
         files += [(plan.primary[f], display, {})] if plan.primary is not None else []
-        files += truth_writes(truth, f, plan.depth) if truth is not None else []
+        if truth is not None:
+            files += truth_writes(truth, f, plan.pictures.annotations.depth)
         written = {name: self._write(name, content, **options)
                    for name, content, options in files}
         stages.update(composite_s=t1 - t0, write_s=time.perf_counter() - t1)
@@ -238,35 +208,34 @@ class FrameWorker:
         return write_image(root / name, content, make_folder=False, **where, **options)
 
 
-def picture_outputs(job: Job) -> list[str]:
-    """Every file that :func:`render_pictures` writes for ``job`` (in the run's folder)."""
-    still_frames, sheet, order = _picture_frames(job)
-    names = [still_path(f) for f in sorted(still_frames)]
-    if job.render.frames:
-        names += [frame_path(f) for f in range(job.info.frames)]
-    if job.render.keep_exr:
-        names += [raw_path(f) for f in order]
-    if job.video.enabled:
+def picture_outputs(plan: PicturePlan) -> list[str]:
+    """Every file that :func:`render_pictures` writes for a run (in the run's folder)."""
+    names = [still_path(f) for f in sorted(plan.stills)]
+    if plan.keep_frames:
+        names += [frame_path(f) for f in range(plan.frames)]
+    if plan.keep_exr:
+        names += [raw_path(f) for f in plan.order]
+    if plan.video is not None:
         names.append("video.mp4")
-    if job.annotations.enabled:
-        names += [name for f in range(job.info.frames)
-                  for name in truth_files(f, job.annotations.depth).values()]
-        names += trackers.tracker_names(job.annotations, job.info.frames)
-    if still_frames and job.stills.figure:
+    if plan.annotations is not None:
+        names += [name for f in range(plan.frames)
+                  for name in truth_files(f, plan.annotations.depth).values()]
+        names += trackers.tracker_names(plan.annotations, plan.frames)
+    if plan.stills and plan.figure:
         names.append("figure.png")
-    if sheet:
+    if plan.sheet:
         names.append("contact_sheet.png")
     return names
 
 
-def _write_trackers(out: OutputDir, traj: Trajectory, job: Job, sizes: dict[str, int]) -> None:
+def _write_trackers(out: OutputDir, traj: Trajectory, plan: PicturePlan,
+                    sizes: dict[str, int]) -> None:
     """Write a run's ground truth in the trackers' formats (:mod:`mukade.report.trackers`),
     from the frames' own records; DeepLabCut's images are hard links to the frames where the
     disk allows, else copies (``sizes``: each frame's bytes)."""
     records = [json.loads(out.path(truth_files(f, False)["record"]).read_bytes())
-               for f in range(job.info.frames)]
-    made = trackers.tracker_files(records, truth_legend(traj), job.annotations,
-                                  job.info.title or job.name)
+               for f in range(plan.frames)]
+    made = trackers.tracker_files(records, truth_legend(traj), plan.annotations, plan.title)
     ours = [name for name in made.files if name.startswith("annotations/")]
     for name in ours:
         out.write_bytes(name, made.files[name])
@@ -285,29 +254,15 @@ def _write_trackers(out: OutputDir, traj: Trajectory, job: Job, sizes: dict[str,
         out.write_same(name, frame, sizes[frame])
 
 
-def _picture_frames(job: Job) -> tuple[dict[int, float], list[int], list[int]]:
-    """The frames a run's pictures need: ({still's frame: its time}, the contact sheet's
-    frames, every frame to render, in order)."""
-    n_frames = job.info.frames
-    still_frames = {still_frame(t, job.info.fps): t for t in job.stills.times}
-    sheet = []
-    if job.stills.contact_sheet:
-        count = min(job.stills.contact_sheet, n_frames)
-        sheet = sorted({int(round(x)) for x in np.linspace(0, n_frames - 1, count)})
-    wanted = set(still_frames) | set(sheet)
-    if job.render.frames or job.video.enabled:
-        wanted |= set(range(n_frames))
-    return still_frames, sheet, sorted(wanted)
-
-
-def render_pictures(job: Job, traj: Trajectory, out: OutputDir, variant: str | None = None,
-                    log=None, options: RunOptions | None = None) -> PictureResult:
+def render_pictures(plan: PicturePlan, traj: Trajectory, out: OutputDir,
+                    variant: str | None = None, log=None,
+                    options: RunOptions | None = None) -> PictureResult:
     """Render the run's frames and make its stills, figure, contact sheet and video.
 
     Frames finished by an earlier run of the same job (same pixels' key) are read back instead
     of rendered; ``options.force`` renders everything again. ``log``: where progress goes
     (default: standard error as it is at the call)."""
-    run = _Pictures(job, traj, out, sys.stderr if log is None else log,
+    run = _Pictures(plan, traj, out, sys.stderr if log is None else log,
                     options or RunOptions(), variant)
     stream = run.start()
     run.collect(stream)
@@ -320,15 +275,15 @@ class _Pictures:
     order: stills, thumbnails, video), :meth:`finish` (the video closed, the figure and the
     contact sheet)."""
 
-    def __init__(self, job: Job, traj: Trajectory, out: OutputDir, log, options: RunOptions,
-                 variant: str | None):
-        self.job, self.traj, self.out, self.log, self.options = job, traj, out, log, options
+    def __init__(self, plan: PicturePlan, traj: Trajectory, out: OutputDir, log,
+                 options: RunOptions, variant: str | None):
+        self.plan, self.traj, self.out, self.log, self.options = plan, traj, out, log, options
         self.variant = variant or backend.choose_variant(
-            job.render.variant, warn=lambda msg: print(msg, file=sys.stderr))
-        self.image = job.render.image().on(self.variant)
+            plan.variant, warn=lambda msg: print(msg, file=sys.stderr))
+        self.image = plan.image.on(self.variant)
         self.timings: dict[str, float] = defaultdict(float)
         self.clock = time.perf_counter()
-        self.still_frames, self.sheet, self.order = _picture_frames(job)
+        self.still_frames, self.sheet, self.order = plan.stills, plan.sheet, plan.order
         #: every file of every frame, as the ledger and the manifest list it: {path: (size, sha)}
         self.made: dict[str, tuple[int, str]] = {}
         self.stills: dict[int, np.ndarray] = {}
@@ -339,24 +294,23 @@ class _Pictures:
     def primary(self, f: int) -> str:
         """Where sample ``f``'s display image lives: frames/ (kept), else stills/, else a
         cache in the state folder."""
-        if f < self.job.info.frames and self.job.render.frames:
+        if f < self.plan.frames and self.plan.keep_frames:
             return frame_path(f)
         if f in self.still_frames:
             return still_path(f)
         return f"{STATE_DIR}/frames/{frame_name(f)}"
 
     def files_of(self, f: int) -> list[str]:
-        ann = self.job.annotations
-        return [self.primary(f)] + ([raw_path(f)] if self.job.render.keep_exr
-                                    else []) + (list(truth_files(f, ann.depth).values())
-                                                if ann.enabled and f < self.job.info.frames
-                                                else [])
+        plan, ann = self.plan, self.plan.annotations
+        return [self.primary(f)] + ([raw_path(f)] if plan.keep_exr else []) + (
+            list(truth_files(f, ann.depth).values())
+            if ann is not None and f < plan.frames else [])
 
     def start(self):
         """The frames an earlier run finished (the ledger's), the folders and files claimed,
         the rest handed to the workers; returns the stream of their results."""
-        job, out = self.job, self.out
-        self.ledger = FrameLedger(out.root, frame_key_base(job, self.variant, self.image))
+        plan, out = self.plan, self.out
+        self.ledger = FrameLedger(out.root, frame_key_base(plan, self.variant, self.image))
         if self.options.force:
             self.ledger.forget()
         self.ledger.load()
@@ -369,21 +323,19 @@ class _Pictures:
         self.todo = [f for f in self.order if f not in self.done]
         # every file this run writes is the run's before a worker writes it (a file of anyone
         # else's in the way stops the run here, before anything is written over)
-        out.claim(*picture_outputs(job))
-        plan = RenderPlan(job, self.traj, self.variant, self.image, out_root=str(out.root),
+        out.claim(*picture_outputs(plan))
+        work = RenderPlan(plan, self.traj, self.variant, self.image, out_root=str(out.root),
                           primary={f: self.primary(f) for f in self.todo},
-                          raw=job.render.keep_exr, folders=out.folders.inodes(),
-                          annotations=job.annotations.enabled, depth=job.annotations.depth,
-                          overlap=self.options.overlap)
+                          folders=out.folders.inodes(), overlap=self.options.overlap)
         if self.done:
             print(f"resuming: {len(self.done)} of {len(self.order)} frames are already "
                   "rendered", file=self.log)
         self.timings["setup_s"] = time.perf_counter() - self.clock
-        stream = run_chunks(FrameWorker, plan, self.todo, self.options, most=FRAMES_PER_CHUNK,
+        stream = run_chunks(FrameWorker, work, self.todo, self.options, most=FRAMES_PER_CHUNK,
                             name=lambda f: f"frame {f}")
-        if job.video.enabled:
+        if plan.video is not None:
             self.video = VideoWriter(out.path("video.mp4"), *self.image.size,
-                                     job.info.fps, crf=job.video.crf, preset=job.video.preset,
+                                     plan.fps, crf=plan.video.crf, preset=plan.video.preset,
                                      tmp_folder=out.tmp_folder)
         return stream
 
@@ -410,7 +362,7 @@ class _Pictures:
                 display = self._read_back(f) if f in self.done else self._take(f, rendered)
                 self._use(f, display)
                 t2 = time.perf_counter()
-                if self.video is not None and f < self.job.info.frames:
+                if self.video is not None and f < self.plan.frames:
                     self.video.write(display)
                 self.timings["collect_s"] += t2 - t0
                 self.timings["encode_s"] += time.perf_counter() - t2
@@ -467,7 +419,7 @@ class _Pictures:
             self.thumbs[f] = composite.downscale(display, THUMB_WIDTH)
 
     def finish(self) -> PictureResult:
-        job, out, made = self.job, self.out, self.made
+        plan, out, made = self.plan, self.out, self.made
         for folder, start, what in FRAME_GROUPS:
             contents = {k: v for k, v in made.items() if k.startswith(start)}
             if contents:
@@ -485,17 +437,17 @@ class _Pictures:
             out.record("video.mp4", result.video["bytes"], result.video["sha256"])
             result.timings["encode_s"] += time.perf_counter() - t0
         stills = sorted(self.stills)
-        if stills and job.stills.figure:
-            captions = [f"t = {f / job.info.fps:g} s" for f in stills]      # the frame's own
+        if stills and plan.figure:
+            captions = [f"t = {f / plan.fps:g} s" for f in stills]          # the frame's own
             self.write("figure.png", composite.side_by_side(
-                [self.stills[f] for f in stills], captions, job.info.title or job.name))
+                [self.stills[f] for f in stills], captions, plan.title))
         if self.thumbs:
             self.write("contact_sheet.png", composite.contact_sheet(
                 [self.thumbs[f] for f in self.sheet],
                 [f"t = {self.traj.time[f]:.1f} s" for f in self.sheet]))
-        if job.annotations.enabled:
+        if plan.annotations is not None:
             t0 = time.perf_counter()
-            _write_trackers(out, self.traj, job, sizes={k: v[0] for k, v in made.items()})
+            _write_trackers(out, self.traj, plan, sizes={k: v[0] for k, v in made.items()})
             result.timings["trackers_s"] = time.perf_counter() - t0
         out.remove_cache("frames", r"frame_\d{5}\.png")
         result.timings["total_s"] = time.perf_counter() - self.clock

@@ -21,9 +21,11 @@ from mukade.jobs.engine.outputs import OutputDir
 from mukade.jobs.engine.provenance import git_commit, package_versions, source_key
 from mukade.jobs.engine.records import listed
 from mukade.jobs.format.job import Job
+from mukade.jobs.format.plan import picture_plan
 from mukade.jobs.format.schema import setting_text
 from mukade.jobs.format.variations import fk_leg_words, trials
 from mukade.jobs.format.work import check_trials
+from mukade.names import mesh_path
 from mukade.report.biology import biology_markdown
 from mukade.report.tables import distances_csv, distances_markdown
 from mukade.sim.controllers import reads
@@ -134,10 +136,9 @@ def planned_outputs(job: Job, pictures: bool) -> list[str]:
     if job.export.meshes != "none" or pictures:
         pics = console.import_whole(".pictures", __package__)  # Mitsuba: when needed
         if job.export.meshes != "none":
-            names += [f"meshes/{pics.frame_name(f, job.export.meshes)}"
-                      for f in range(job.info.frames)]
+            names += [mesh_path(f, job.export.meshes) for f in range(job.info.frames)]
         if pictures:
-            names += pics.picture_outputs(job)
+            names += pics.picture_outputs(picture_plan(job))
     return names
 
 
@@ -215,20 +216,20 @@ class _Run:
     def _pictures(self, result: RunResult, traj, pictures: bool) -> dict | None:
         job, out, timings = self.job, self.out, result.timings
         render_info = None
-        export = job.export
+        export, plan = job.export, picture_plan(job)
         if export.animation:
             from .pictures import export_animation  # glTF, only when needed
             t0 = time.perf_counter()
-            export_animation(job, traj, out)
+            export_animation(plan, traj, out)
             timings["export_animation_s"] = time.perf_counter() - t0
         if pictures or export.meshes != "none":
             from . import pictures as pics  # Mitsuba and OpenImageIO, only when needed
             if export.meshes != "none":
                 t0 = time.perf_counter()
-                pics.export_meshes(job, traj, out, export.meshes, log=self.log)
+                pics.export_meshes(plan, traj, out, export.meshes, log=self.log)
                 timings["export_meshes_s"] = time.perf_counter() - t0
             if pictures:
-                made = pics.render_pictures(job, traj, out, log=self.log, options=self.options)
+                made = pics.render_pictures(plan, traj, out, log=self.log, options=self.options)
                 result.pictures = made
                 render_info = {"variant": made.variant, "width": made.width,
                                "height": made.height, "spp": made.spp,

@@ -8,7 +8,7 @@ import pytest
 from helpers import DATA, build
 
 from mukade.jobs.format.loader import load_job, resolve_job_path
-from mukade.jobs.runner.pictures import job_scene
+from mukade.jobs.format.plan import picture_plan
 from mukade.jobs.runner.run import simulate_job
 
 
@@ -35,7 +35,7 @@ def test_the_built_scene_is_the_jobs(overrides, settings):
     job = _job("verification1", ["job.duration=1", "stills.times=[]", *overrides])
     traj = build.trajectory("verification1", duration=1.0)
     assert build.scene(traj, 160, 90, **settings).settings == \
-        job_scene(job, traj, 160, 90).settings
+        picture_plan(job).sized(160, 90)
 
 
 def test_the_built_legs_and_grounds_are_the_jobs():

@@ -8,12 +8,13 @@ import pytest
 
 from mukade.jobs.engine.provenance import source_key
 from mukade.jobs.format.loader import load_job
+from mukade.jobs.format.plan import picture_plan
 from mukade.jobs.runner.pictures import PIXEL_PACKAGES, frame_key_base
 from mukade.render.image import ImageSpec
 
 
 def key(job) -> str:
-    return frame_key_base(job, "scalar_rgb", ImageSpec(320, 180, 4, "uniform"))
+    return frame_key_base(picture_plan(job), "scalar_rgb", ImageSpec(320, 180, 4, "uniform"))
 
 
 def test_what_changes_pixels_changes_the_key_and_nothing_else_does(tiny_job):
@@ -24,9 +25,9 @@ def test_what_changes_pixels_changes_the_key_and_nothing_else_does(tiny_job):
     for other in ("camera.tilt_deg=30", "lanes.spacing=9", "render.seed=3",
                   "models[0].walk=0.25", "render.labels=false"):
         assert key(load_job(tiny_job(other))) != base, other
-    job = load_job(tiny_job())
-    assert frame_key_base(job, "llvm_ad_rgb", ImageSpec(320, 180, 4, "uniform")) != base
-    assert frame_key_base(job, "scalar_rgb", ImageSpec(320, 180, 9, "uniform")) != base
+    plan = picture_plan(load_job(tiny_job()))
+    assert frame_key_base(plan, "llvm_ad_rgb", ImageSpec(320, 180, 4, "uniform")) != base
+    assert frame_key_base(plan, "scalar_rgb", ImageSpec(320, 180, 9, "uniform")) != base
 
 
 def test_the_code_key_is_of_packages_named_as_packages():

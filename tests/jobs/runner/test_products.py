@@ -103,7 +103,8 @@ def test_exr_frames_carry_the_camera_and_the_time(tiny_job, tmp_path, llvm_varia
     import OpenImageIO as oiio
 
     from mukade.jobs.format.loader import load_job
-    from mukade.jobs.runner.pictures import job_scene
+    from mukade.jobs.format.plan import picture_plan
+    from mukade.scene.frames import Scene
     out = tmp_path / "run"
     job = tiny_job("render.keep_exr=true", "video.enabled=false")
     assert main(["run", str(job), "--out", str(out), "-q"]) == 0
@@ -112,7 +113,7 @@ def test_exr_frames_carry_the_camera_and_the_time(tiny_job, tmp_path, llvm_varia
     assert spec.getattribute("mukade:time_s") == pytest.approx(0.4)
     assert spec.getattribute("mukade:fov_x_deg") == pytest.approx(40.0)
     traj = Trajectory.load(out / "trajectory.npz")
-    scene = job_scene(load_job(job), traj, 160, 90)
+    scene = Scene(traj, picture_plan(load_job(job)).sized(160, 90))
     cam = scene.cameras[4]
     w2c = np.array(spec.getattribute("worldToCamera")).reshape(4, 4).T   # row vectors -> columns
     assert np.allclose(w2c, np.linalg.inv(cam.to_world()), atol=1e-5)
