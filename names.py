@@ -42,3 +42,14 @@ def truth_files(f: int, depth: bool) -> dict[str, str]:
     if depth:
         files["depth"] = f"depth/{frame_name(f, 'exr', 'depth')}"
     return files
+
+
+#: a run's own files, each named here once (the commands claim them before they write them)
+TRAJECTORY, METRICS, MANIFEST = "trajectory.npz", "metrics.json", "manifest.json"
+DISTANCES_CSV, DISTANCES_MD, BIOLOGY = "distances.csv", "distances.md", "biology.md"
+VIDEO, FIGURE, CONTACT_SHEET = "video.mp4", "figure.png", "contact_sheet.png"
+ANIMATION = "animation.glb"
+SWEEP_CSV, SWEEP_JSON = "sweep.csv", "sweep.json"
+DATASET_MD, DATASET_JSON = "dataset.md", "dataset.json"
+ROBUSTNESS_MD, ROBUSTNESS_CSV, ROBUSTNESS_JSON = ("robustness.md", "robustness.csv",
+                                                  "robustness.json")

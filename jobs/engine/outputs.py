@@ -21,6 +21,7 @@ from typing import Any
 from mukade import files
 from mukade.errors import BAD_INPUT, MukadeError, cannot_read, cannot_write
 from mukade.files import TEMP_SUFFIX, open_state
+from mukade.names import MANIFEST
 
 from .records import (
     LOCK_FILE,
@@ -279,15 +280,15 @@ class OutputDir:
         manifest of the run before goes, so the folder never holds a manifest that does not
         describe what is in it."""
         listed = self.adopt(recorded)
-        self.claim(*(["manifest.json"] if listed is None else []), *planned)
-        files.remove_file(self.root / "manifest.json")
+        self.claim(*([MANIFEST] if listed is None else []), *planned)
+        files.remove_file(self.root / MANIFEST)
 
     def adopt(self, recorded=()) -> list | None:
         """What an earlier run of this folder proves it wrote joins the records: its
         manifest's files (trusted only where the folder was a run's before this one: a copy
         of a run's files without its state folder proves nothing) and ``recorded`` (the frame
         ledger's). Returns the manifest's files, or None if it has none to trust."""
-        listed = earlier_manifest(self.root / "manifest.json") if self.was_run_folder else None
+        listed = earlier_manifest(self.root / MANIFEST) if self.was_run_folder else None
         self.records.record(e for e in [*(listed or []), *recorded]
                             if relative_path(e[0]) == e[0] and e[0] not in self.records.slots)
         return listed
@@ -308,7 +309,7 @@ class OutputDir:
                               f"({', '.join(gone[:3])}{', ...' if len(gone) > 3 else ''}); the "
                               "run stopped without a manifest. Run the same command again to "
                               "make them again")
-        made = {"manifest.json"}
+        made = {MANIFEST}
         for entry in self.written:
             made.add(entry["path"])
             made.update(e["path"] for e in entry.get("contents", ()))
@@ -329,7 +330,7 @@ class OutputDir:
             else:
                 left.append(rel)
         # (the manifest, removed when the run began, is recorded anew as it is written next)
-        self.records.rewrite(made - {"manifest.json"}, set(left), self.tmp_folder)
+        self.records.rewrite(made - {MANIFEST}, set(left), self.tmp_folder)
         if left:
             one = len(left) == 1
             self.warn(f"left {', '.join(left[:4])}{' and more' if len(left) > 4 else ''} in "

@@ -19,6 +19,7 @@ from typing import Any
 from mukade import files
 from mukade.errors import MukadeError, cannot_read, cannot_write
 from mukade.files import open_state
+from mukade.names import MANIFEST
 
 #: a run's state folder (lock, ledger, temporaries), and what is in it
 STATE_DIR = ".mukade"
@@ -276,7 +277,7 @@ def finished_run(root: Path, job: Any, expected=()) -> list[tuple[str, int, str]
     if os.path.islink(root) or not os.path.isdir(root):
         return None
     try:
-        manifest = json.loads(read_state(Path(root) / "manifest.json", limit=64 << 20))
+        manifest = json.loads(read_state(Path(root) / MANIFEST, limit=64 << 20))
     except (ValueError, MukadeError):
         return None
     outputs = manifest.get("outputs") if isinstance(manifest, dict) else None

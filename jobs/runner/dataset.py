@@ -13,7 +13,7 @@ from mukade.errors import MukadeError
 from mukade.files import sha256_file
 from mukade.jobs.engine.records import finished_run, listed, nested_folder
 from mukade.jobs.format.dataset import clip_job, clip_name, drawn, spans
-from mukade.names import truth_files
+from mukade.names import DATASET_JSON, DATASET_MD, MANIFEST, truth_files
 from mukade.report.dataset import Asked, Clip, card, summary
 from mukade.report.trackers import counts
 
@@ -39,8 +39,8 @@ def make_dataset(run, pictures: bool, execute, planned) -> tuple[dict, dict]:
                                    confine=out.root).out.written)
         else:
             kept += 1
-        manifest = folder / "manifest.json"
-        files.append(("manifest.json", manifest.stat().st_size, sha256_file(manifest)))
+        manifest = folder / MANIFEST
+        files.append((MANIFEST, manifest.stat().st_size, sha256_file(manifest)))
         contents.update({f"clips/{clip_name(i)}/{p}": (n, h) for p, n, h in files})
         clips.append(Clip(drawn=drawn(clip), ground=clip.ground.kind,
                           segments=tuple(m.body.segments for m in clip.models)))
@@ -52,8 +52,8 @@ def make_dataset(run, pictures: bool, execute, planned) -> tuple[dict, dict]:
                   fps=job.info.fps, size=job.render.image().size, depth=job.annotations.depth,
                   spans=spans(job), ground_value=d.ground_value, rough=d.rough)
     data = summary(asked, clips, tallies)
-    out.write_json("dataset.json", data)
-    out.write_text("dataset.md", card(asked, data))
+    out.write_json(DATASET_JSON, data)
+    out.write_text(DATASET_MD, card(asked, data))
     timings = {"clips_s": time.perf_counter() - t0}
     run.manifest(timings, dataset={"clips": len(clips), "kept": kept, **data["totals"]})
     return timings, {**data, "kept": kept}

@@ -30,7 +30,18 @@ from mukade.jobs.engine.provenance import package_versions, source_key
 from mukade.jobs.engine.records import STATE_DIR, worker_recorder
 from mukade.jobs.format.job import Job
 from mukade.jobs.format.plan import PicturePlan, picture_plan
-from mukade.names import frame_name, frame_path, mesh_path, raw_path, still_path, truth_files
+from mukade.names import (
+    ANIMATION,
+    CONTACT_SHEET,
+    FIGURE,
+    VIDEO,
+    frame_name,
+    frame_path,
+    mesh_path,
+    raw_path,
+    still_path,
+    truth_files,
+)
 from mukade.render import backend, composite
 from mukade.render.annotate import Annotator, truth_legend, truth_writes
 from mukade.render.image import ImageSpec
@@ -127,7 +138,7 @@ def export_meshes(plan: PicturePlan, traj: Trajectory, out: OutputDir, fmt: str,
 def export_animation(plan: PicturePlan, traj: Trajectory, out: OutputDir) -> int:
     """Write ``animation.glb``: the whole run as one animated glTF; returns its size."""
     data = scene_animation(Scene(traj, plan.sized(64, 36)))
-    out.write_bytes("animation.glb", data)
+    out.write_bytes(ANIMATION, data)
     return len(data)
 
 
@@ -216,15 +227,15 @@ def picture_outputs(plan: PicturePlan) -> list[str]:
     if plan.keep_exr:
         names += [raw_path(f) for f in plan.order]
     if plan.video is not None:
-        names.append("video.mp4")
+        names.append(VIDEO)
     if plan.annotations is not None:
         names += [name for f in range(plan.frames)
                   for name in truth_files(f, plan.annotations.depth).values()]
         names += trackers.tracker_names(plan.annotations, plan.frames)
     if plan.stills and plan.figure:
-        names.append("figure.png")
+        names.append(FIGURE)
     if plan.sheet:
-        names.append("contact_sheet.png")
+        names.append(CONTACT_SHEET)
     return names
 
 
@@ -334,7 +345,7 @@ class _Pictures:
         stream = run_chunks(FrameWorker, work, self.todo, self.options, most=FRAMES_PER_CHUNK,
                             name=lambda f: f"frame {f}")
         if plan.video is not None:
-            self.video = VideoWriter(out.path("video.mp4"), *self.image.size,
+            self.video = VideoWriter(out.path(VIDEO), *self.image.size,
                                      plan.fps, crf=plan.video.crf, preset=plan.video.preset,
                                      tmp_folder=out.tmp_folder)
         return stream
@@ -432,17 +443,17 @@ class _Pictures:
         if self.video is not None:
             t0 = time.perf_counter()
             out.check_alive()
-            recorder, place = out.placing("video.mp4")
+            recorder, place = out.placing(VIDEO)
             result.video = self.video.close(on_verified=recorder, place=place)
-            out.record("video.mp4", result.video["bytes"], result.video["sha256"])
+            out.record(VIDEO, result.video["bytes"], result.video["sha256"])
             result.timings["encode_s"] += time.perf_counter() - t0
         stills = sorted(self.stills)
         if stills and plan.figure:
             captions = [f"t = {f / plan.fps:g} s" for f in stills]          # the frame's own
-            self.write("figure.png", composite.side_by_side(
+            self.write(FIGURE, composite.side_by_side(
                 [self.stills[f] for f in stills], captions, plan.title))
         if self.thumbs:
-            self.write("contact_sheet.png", composite.contact_sheet(
+            self.write(CONTACT_SHEET, composite.contact_sheet(
                 [self.thumbs[f] for f in self.sheet],
                 [f"t = {self.traj.time[f]:.1f} s" for f in self.sheet]))
         if plan.annotations is not None:

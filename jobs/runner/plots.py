@@ -15,6 +15,7 @@ from mukade.jobs.engine.outputs import OutputDir
 from mukade.jobs.engine.records import Records, read_state
 from mukade.jobs.format.schema import uncarried
 from mukade.jobs.format.spec import COLOUR
+from mukade.names import MANIFEST, TRAJECTORY
 from mukade.report import plots
 from mukade.report.figures import FOLDER, figures, hex_colours
 from mukade.sim import trajectory
@@ -82,14 +83,14 @@ def _update_manifest(out: OutputDir, data: dict | None) -> None:
                              + [w for p, w in fresh.items()
                                 if p not in {x.get("path") for x in data.get("outputs", [])}],
                              key=lambda w: w["path"])
-    out.write_json("manifest.json", data)
+    out.write_json(MANIFEST, data)
 
 
 def redraw(run_dir: Path) -> list[str]:
     """``mukade plot RUN_DIR``: the plots of an existing run, drawn again from its
     ``trajectory.npz`` (and the colours and title of its ``manifest.json``, if there is one)."""
     run_dir = Path(run_dir)
-    path = run_dir / "trajectory.npz"
+    path = run_dir / TRAJECTORY
     if not path.is_file():
         raise bad_input(f"{run_dir}: no trajectory.npz; expected the folder of a run "
                         "(mukade simulate or run writes one)")
@@ -97,14 +98,14 @@ def redraw(run_dir: Path) -> list[str]:
     # run with a raised work limit writes larger ones); any other is bounded
     records = Records(run_dir)
     records.load()
-    bound = None if records.provably_ours("trajectory.npz") else trajectory.MAX_BYTES
+    bound = None if records.provably_ours(TRAJECTORY) else trajectory.MAX_BYTES
     try:
         traj = Trajectory.load(path, max_bytes=bound)
     except OSError as exc:
         raise cannot_read(path, exc) from None          # the system's words, the path once
     except ValueError as exc:
         raise cannot_read(path, str(exc)) from None
-    manifest = _manifest_job(run_dir / "manifest.json")
+    manifest = _manifest_job(run_dir / MANIFEST)
     overrides, title = _manifest_style(manifest, traj.models)
     out = OutputDir(run_dir)
     out.prepare()

@@ -19,6 +19,7 @@ from mukade.jobs.engine.executors import RunOptions, run_chunks
 from mukade.jobs.engine.outputs import OutputDir
 from mukade.jobs.format.job import Job
 from mukade.jobs.format.variations import SETTINGS, applies, base_value, legs_of, trials
+from mukade.names import ROBUSTNESS_CSV, ROBUSTNESS_JSON, ROBUSTNESS_MD
 from mukade.sim.simulate import sample_times, simulate
 
 #: trials per chunk handed to a worker (each is one simulation of the job's models)
@@ -71,10 +72,10 @@ def write_robustness(job: Job, out: OutputDir, options: RunOptions | None = None
     )
     summary, done, skipped, seconds = robustness(job, options)
     title = job.info.title or job.name
-    out.write_text("robustness.csv", robustness_csv(summary, done))
-    out.write_text("robustness.md", robustness_markdown(summary, title, skipped, legs_of(job)))
+    out.write_text(ROBUSTNESS_CSV, robustness_csv(summary, done))
+    out.write_text(ROBUSTNESS_MD, robustness_markdown(summary, title, skipped, legs_of(job)))
     data = robustness_json(summary, done, skipped)
-    out.write_json("robustness.json", data)
+    out.write_json(ROBUSTNESS_JSON, data)
     if job.plots.enabled:
         from mukade.report import plots
         for fmt, blob in plots.encode(tornado_figure(summary, title)).items():

@@ -25,7 +25,23 @@ from mukade.jobs.format.plan import picture_plan
 from mukade.jobs.format.schema import setting_text
 from mukade.jobs.format.variations import fk_leg_words, trials
 from mukade.jobs.format.work import check_trials
-from mukade.names import mesh_path
+from mukade.names import (
+    ANIMATION,
+    BIOLOGY,
+    DATASET_JSON,
+    DATASET_MD,
+    DISTANCES_CSV,
+    DISTANCES_MD,
+    MANIFEST,
+    METRICS,
+    ROBUSTNESS_CSV,
+    ROBUSTNESS_JSON,
+    ROBUSTNESS_MD,
+    SWEEP_CSV,
+    SWEEP_JSON,
+    TRAJECTORY,
+    mesh_path,
+)
 from mukade.report.biology import biology_markdown
 from mukade.report.tables import distances_csv, distances_markdown
 from mukade.sim.controllers import reads
@@ -116,23 +132,23 @@ def execute(job: Job, out_dir: Path, *, command: list[str] | None = None,
 
 
 #: the files of ``mukade robustness`` (the tornado's where the job's plots are on)
-ROBUSTNESS_FILES = ["robustness.md", "robustness.csv", "robustness.json"]
+ROBUSTNESS_FILES = [ROBUSTNESS_MD, ROBUSTNESS_CSV, ROBUSTNESS_JSON]
 
 
 def planned_outputs(job: Job, pictures: bool) -> list[str]:
     """The files a run of ``job`` writes, as far as they are known before it starts (a
     sweep's plots and best/ are claimed when they are written)."""
     if job.sweep is not None:
-        return ["sweep.csv", "sweep.json"]
+        return [SWEEP_CSV, SWEEP_JSON]
     if job.dataset is not None:
-        return ["dataset.md", "dataset.json"]
-    names = ["trajectory.npz", "metrics.json", "distances.csv", "distances.md", "biology.md"]
+        return [DATASET_MD, DATASET_JSON]
+    names = [TRAJECTORY, METRICS, DISTANCES_CSV, DISTANCES_MD, BIOLOGY]
     names += [name for name, _ in physics_models(job)]
     if job.plots.enabled:
         fig = console.import_whole("mukade.report.figures")    # matplotlib, Ctrl-C held
         names += [f"{fig.FOLDER}/{n}.{fmt}" for n in fig.NAMES for fmt in ("png", "svg")]
     if job.export.animation:
-        names.append("animation.glb")
+        names.append(ANIMATION)
     if job.export.meshes != "none" or pictures:
         pics = console.import_whole(".pictures", __package__)  # Mitsuba: when needed
         if job.export.meshes != "none":
@@ -181,16 +197,16 @@ class _Run:
         timings = {"simulate_s": time.perf_counter() - t0}
         paper = {m.label: m.paper_distance for m in job.models
                  if not math.isnan(m.paper_distance)}
-        out.write_bytes("trajectory.npz", traj.to_bytes())
+        out.write_bytes(TRAJECTORY, traj.to_bytes())
         for name, spec in physics_models(job):
             from mukade.sim.physics import run_xml  # the MJCF, for MuJoCo's viewer
             out.write_text(name, run_xml(spec, job.info.duration))
-        out.write_json("metrics.json", metrics.as_json(job.name, paper))
-        out.write_text("distances.csv", distances_csv(metrics, paper))
-        out.write_text("distances.md", distances_markdown(metrics, paper,
+        out.write_json(METRICS, metrics.as_json(job.name, paper))
+        out.write_text(DISTANCES_CSV, distances_csv(metrics, paper))
+        out.write_text(DISTANCES_MD, distances_markdown(metrics, paper,
                                                           job.info.title or job.name,
                                                           fk_leg_words(job), job.world()))
-        out.write_text("biology.md", biology_markdown(metrics, job.info.title or job.name))
+        out.write_text(BIOLOGY, biology_markdown(metrics, job.info.title or job.name))
         plotter = None
         if job.plots.enabled:
             # with pictures, the plots are drawn while the workers start and render (one core
@@ -289,7 +305,7 @@ class _Run:
         self.out.finish_run()
         timings["total_s"] = time.perf_counter() - self.clock
         versions = package_versions(LIBRARIES)
-        self.out.write_json("manifest.json", {
+        self.out.write_json(MANIFEST, {
             "mukade": versions.get("mukade"),
             "command": self.command,
             "job_file": self.job.source,

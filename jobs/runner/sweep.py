@@ -19,6 +19,7 @@ from mukade.jobs.engine.outputs import OutputDir
 from mukade.jobs.format.job import Job
 from mukade.jobs.format.schema import setting_text
 from mukade.jobs.format.spec import SWEEP_CHUNK
+from mukade.names import SWEEP_CSV, SWEEP_JSON
 from mukade.report.sweep import fixed_words, offset_markdown, settings_markdown, sweep_csv
 from mukade.sim.controllers import CONTROLLERS
 from mukade.sim.simulate import sample_times, simulate
@@ -60,7 +61,7 @@ def run_sweep(job: Job, out: OutputDir, options: RunOptions | None = None):
     variations = job.sweep.variations()
     table = sweep_table(entries, rows, variations)
     best = table[fastest(table, 1)[0]]
-    out.write_text("sweep.csv", sweep_csv(table))
+    out.write_text(SWEEP_CSV, sweep_csv(table))
     if varies_body_phase(job):
         out.write_text("phase_offset.md", offset_markdown(table))
     if axes := setting_axes(job.sweep.mixes(), job.sweep.vary):
@@ -77,7 +78,7 @@ def run_sweep(job: Job, out: OutputDir, options: RunOptions | None = None):
                         "vary": {p: list(v) for p, v in job.sweep.vary}}}
     # the file holds what the sweep found; how long it took (and on how many workers) goes
     # to the manifest only, so that the same sweep writes the same sweep.json
-    out.write_json("sweep.json", {k: v for k, v in summary.items()
+    out.write_json(SWEEP_JSON, {k: v for k, v in summary.items()
                                   if k not in ("workers", "simulate_s", "simulations_per_s")})
     return summary, entries, table
 
