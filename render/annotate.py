@@ -32,12 +32,15 @@ from mukade.scene.frames import Scene
 from mukade.scene.keypoints import (
     PartIds,
     extrinsics,
+    flip_pairs,
     intrinsics,
     keypoint_names,
+    keypoint_sigmas,
     keypoints_world,
     project,
     skeleton,
 )
+from mukade.scene.pose import model_dimensions
 
 from .renderer import FrameRenderer
 
@@ -271,18 +274,26 @@ def truth_legend(traj) -> dict:
     skeleton, and the conventions."""
     ids = PartIds(tuple(traj.segments(m) for m in range(traj.models)))
     plans = sorted({traj.segments(m) for m in range(traj.models)})
+    # each plan's OKS sigmas from its first model's parts (scene.keypoints.keypoint_sigmas)
+    first = {}
+    for m in range(traj.models):
+        first.setdefault(traj.segments(m), m)
     return {
         "parts": ids.legend(traj.labels),
         "instances": [{"id": 0, "label": None}] + [
             {"id": m + 1, "label": str(traj.labels[m])} for m in range(traj.models)],
         "keypoints": {str(n): keypoint_names(n) for n in plans},
         "skeleton": {str(n): [list(e) for e in skeleton(n)] for n in plans},
+        "flip_pairs": {str(n): [list(p) for p in flip_pairs(n)] for n in plans},
+        "sigmas": {str(n): keypoint_sigmas(model_dimensions(traj, first[n])) for n in plans},
         "visibility": {"0": "off the picture or behind the camera",
                        "1": "hidden: behind another part or the ground (hidden_by, its ID), or "
                             "not shown at its pixel (hidden_by -1)",
                        "2": "seen: nothing in front of it, and its pixel shows its part"},
         "conventions": {
-            "pixels": "continuous, (0, 0) the top left corner of the top left pixel",
+            "pixels": "continuous, (0, 0) the top left corner of the top left pixel: pixel (i, "
+                      "j)'s centre is (i + 0.5, j + 0.5); a tool that puts pixel centres at "
+                      "integers reads x - 0.5, y - 0.5",
             "camera": "OpenCV: x right, y down, z along the view; pixel = K (x/z, y/z, 1)",
             "world": "mukade's: z up, metres; the run starts along +y",
             "depth": "metres along the view axis (camera z) at the pixel's centre, infinite "

@@ -24,7 +24,7 @@ import numpy as np
 from mukade.errors import MukadeError
 from mukade.files import json_safe
 from mukade.names import frame_path
-from mukade.scene.keypoints import keypoint_names, segments_of, skeleton
+from mukade.scene.keypoints import flip_pairs, keypoint_names, segments_of, skeleton
 
 #: the scorer's name in DeepLabCut's files
 SCORER = "mukade"
@@ -61,13 +61,24 @@ def counts(records: list[dict]) -> dict[str, int]:
             "outside": int(np.count_nonzero(flags == 0))}
 
 
-def coco(records: list[dict], title: str) -> dict:
+#: how COCO's file names its images and places its pixels (its ``info``)
+IMAGE_ROOT = ".."
+PIXELS = ("continuous: (0, 0) is the top left corner of the top left pixel, pixel (i, j)'s "
+          "centre is (i + 0.5, j + 0.5); tools that put pixel centres at integers (detectron2) "
+          "read x - 0.5, y - 0.5")
+
+
+def coco(records: list[dict], title: str, legend: dict) -> dict:
     """The run as a COCO keypoints dataset: an image per frame, an annotation per model seen
-    on it (keypoints [x, y, v], box, area, RLE mask), a category per body plan."""
+    on it (keypoints [x, y, v], box, area, RLE mask), a category per body plan with its
+    skeleton, its per-keypoint OKS ``sigmas`` and its left/right ``flip_pairs`` (0-based
+    keypoint indices), from the run's ``legend`` (:func:`mukade.render.annotate.truth_legend`).
+    ``file_name`` is relative to the run's folder, the file's ``info.image_root``."""
     cats = plans(records)
     categories = [{"id": i + 1, "name": f"myriapod_{n}_segments", "supercategory": "myriapod",
                    "keypoints": keypoint_names(n),
-                   "skeleton": [[a + 1, b + 1] for a, b in skeleton(n)]}
+                   "skeleton": [[a + 1, b + 1] for a, b in skeleton(n)],
+                   "sigmas": legend["sigmas"][str(n)], "flip_pairs": legend["flip_pairs"][str(n)]}
                   for i, n in enumerate(cats)]
     images, annotations = [], []
     for rec in records:
@@ -91,13 +102,16 @@ def coco(records: list[dict], title: str) -> dict:
                                                                    rec["width"]],
                                                           "counts": ""},
                 "iscrowd": 0, "track_id": model["model"], "label": model["label"]})
-    return {"info": {"description": title, "version": "1.0", "contributor": "mukade"},
+    return {"info": {"description": title, "version": "1.0", "contributor": "mukade",
+                     "image_root": IMAGE_ROOT, "pixels": PIXELS,
+                     "evaluate": "COCOeval per category, with params.catIds = [id] and "
+                                 "params.kpt_oks_sigmas = numpy.array(category['sigmas'])"},
             "licenses": [], "images": images, "annotations": annotations,
             "categories": categories}
 
 
-def coco_bytes(records: list[dict], title: str) -> bytes:
-    return (json.dumps(coco(records, title), separators=(",", ":")) + "\n").encode()
+def coco_bytes(records: list[dict], title: str, legend: dict) -> bytes:
+    return (json.dumps(coco(records, title, legend), separators=(",", ":")) + "\n").encode()
 
 
 def _seen(model: dict) -> np.ndarray:
@@ -165,6 +179,17 @@ def dlc_images(records: list[dict]) -> dict[str, str]:
             frame_path(rec["frame"]) for rec in records}
 
 
+class _Pair(set):
+    """A set of two that iterates in the order it was given (the same bytes every run)."""
+
+    def __init__(self, first, second):
+        super().__init__((first, second))
+        self.order = (first, second)
+
+    def __iter__(self):
+        return iter(self.order)
+
+
 def sleap_labels(records: list[dict]):
     """The run as SLEAP labels (a ``sleap_io.Labels``, for ``sleap_io.save_slp``): one
     skeleton, the largest body plan's (a smaller model leaves the rest empty, as in
@@ -173,7 +198,13 @@ def sleap_labels(records: list[dict]):
     import sleap_io as sio
     largest, names, laid = _on_largest(records)
     plan = sio.Skeleton(nodes=names, edges=[(names[a], names[b]) for a, b in skeleton(largest)],
+                        symmetries=[(names[a], names[b]) for a, b in flip_pairs(largest)],
                         name=f"myriapod_{largest}_segments")
+    for symmetry in plan.symmetries:
+        # a symmetry's nodes are a set of objects hashed by their address: written in that
+        # order, the file would differ from run to run; the left node goes first
+        pair = sorted(symmetry.nodes, key=lambda node: "_left_" not in node.name)
+        object.__setattr__(symmetry, "nodes", _Pair(*pair))
     tracks = [sio.Track(m["label"]) for m in records[0]["models"]]
     files = [f"../{frame_path(rec['frame'])}" for rec in records]
     width, height = records[0]["width"], records[0]["height"]
@@ -231,7 +262,7 @@ def tracker_files(records: list[dict], legend: dict, settings, title: str) -> Tr
     (:func:`mukade.render.annotate.truth_legend`)."""
     files = {LEGEND: (json.dumps(json_safe(legend), indent=2, allow_nan=False) + "\n").encode()}
     if settings.coco:
-        files[COCO] = coco_bytes(records, title)
+        files[COCO] = coco_bytes(records, title, legend)
     images = {}
     if settings.dlc:
         files.update({f"dlc/{name}": data for name, data in dlc_files(records, title).items()})

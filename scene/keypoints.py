@@ -29,11 +29,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mukade.sim.model import Dimensions
 from mukade.sim.trajectory import Trajectory
 
 from .camera import Camera
 from .pose import SceneMesh, leg_points, model_dimensions, segment_axes
-from .templates import body_ends
+from .templates import body_ends, part_set
 
 SIDES = ("left", "right")
 JOINTS = ("L0", "L1", "L2", "foot")
@@ -56,6 +57,53 @@ def segments_of(keypoints: int) -> int:
     """The segments of a model of ``keypoints`` keypoints (the inverse of
     :func:`keypoint_count`)."""
     return (keypoints - 2) // (1 + len(SIDES) * len(JOINTS))
+
+
+def flip_pairs(segments: int) -> list[tuple[int, int]]:
+    """Each left keypoint with its right partner, as pairs of indices into
+    :func:`keypoint_names` (what a mirrored picture swaps)."""
+    index = {name: k for k, name in enumerate(keypoint_names(segments))}
+    return [(index[f"segment{i:02d}_left_{j}"], index[f"segment{i:02d}_right_{j}"])
+            for i in range(segments) for j in JOINTS]
+
+
+#: the object keypoint similarity (COCO's OKS) of a keypoint off by its part's radius
+OKS_AT_RADIUS = 0.5
+
+
+def part_radii(dims: Dimensions) -> np.ndarray:
+    """(K,) the radius of the part each keypoint marks, metres, as the meshes build it: a
+    segment's centre, half the segment's smaller side seen from above; the head's and the
+    tail's ends, a quarter of a segment's width (they are the shell's tips); a joint, its
+    ball's radius; a foot, the tibia's tip."""
+    parts = part_set(dims)
+    seg_len = max(dims.segment_length, 1.15 * dims.segment_spacing)
+    centre, end = 0.5 * min(dims.segment_width, seg_len), 0.25 * dims.segment_width
+    leg = [*parts.joint_radius, 0.6 * parts.bone_radius[2]]          # L0, L1, L2, foot
+    n = dims.segments
+    return np.array([end, end] + [centre] * n + leg * (n * len(SIDES)), dtype=np.float64)
+
+
+def top_area(dims: Dimensions) -> float:
+    """A model's area seen from above, m^2: its segments' ellipses, the head's shell and its
+    legs' bones (COCO's object scale is the square root of an object's area)."""
+    parts = part_set(dims)
+    seg_len = max(dims.segment_length, 1.15 * dims.segment_spacing)
+    body = dims.segments * np.pi / 4 * dims.segment_width * seg_len
+    head = np.pi * 0.42 * dims.segment_width * 0.75 * dims.segment_spacing
+    bones = (dims.coxa_length, dims.femur_length, dims.tibia_length)
+    legs = 2 * dims.segments * sum(2 * r * b for r, b in zip(parts.bone_radius, bones))
+    return float(body + head + legs)
+
+
+def keypoint_sigmas(dims: Dimensions) -> list[float]:
+    """COCO's per-keypoint OKS sigmas of a model, from each part's size: a keypoint off by
+    the radius of the part it marks (:func:`part_radii`) scores :data:`OKS_AT_RADIUS`, at
+    the model's own scale, the square root of its area from above (:func:`top_area`). With
+    COCO's OKS = exp(-d^2 / (2 s^2 (2 sigma)^2)) that is sigma = r / (2 s sqrt(2 ln 2)). The
+    frames' masks give each annotation's own area, which is what COCOeval scales by."""
+    k = part_radii(dims) / np.sqrt(top_area(dims))
+    return [float(x) for x in k / (2.0 * np.sqrt(-2.0 * np.log(OKS_AT_RADIUS)))]
 
 
 def skeleton(segments: int) -> list[tuple[int, int]]:

@@ -165,6 +165,59 @@ def test_coco_loads_with_pycocotools(annotated):
         assert (x, y, x + w - 1, y + h - 1) == (cols.min(), rows.min(), cols.max(), rows.max())
 
 
+def _evaluate(gt, detections) -> float:
+    """COCOeval's keypoint AP of ``detections`` against ``gt``, category by category with
+    each one's own OKS sigmas (the set-up docs/annotations.md gives); the mean over them."""
+    import contextlib
+    import io
+
+    from pycocotools.cocoeval import COCOeval
+    dt = gt.loadRes(detections)
+    aps = []
+    for cat in gt.loadCats(gt.getCatIds()):
+        with contextlib.redirect_stdout(io.StringIO()):
+            e = COCOeval(gt, dt, "keypoints")
+            e.params.catIds = [cat["id"]]
+            e.params.kpt_oks_sigmas = np.array(cat["sigmas"])
+            e.evaluate()
+            e.accumulate()
+            e.summarize()
+        aps.append(e.stats[0])
+    return float(np.mean(aps))
+
+
+def test_cocoeval_scores_the_ground_truth_one_and_jittered_points_less(annotated):
+    """COCOeval runs on the file as written: AP 1.0 for the ground truth against itself,
+    below 1 with every keypoint moved 10 px; the sigmas come from each part's size, the flip
+    pairs swap left and right, the image root and the pixel convention are stated."""
+    from pycocotools.coco import COCO
+    coco_file = annotated / "annotations" / "coco.json"
+    gt = COCO(str(coco_file))
+    (cat,) = gt.loadCats(gt.getCatIds())
+    names = cat["keypoints"]
+    assert len(cat["sigmas"]) == len(names) and all(0 < s < 0.1 for s in cat["sigmas"])
+    assert cat["sigmas"][names.index("segment03")] > cat["sigmas"][
+        names.index("segment03_left_foot")]                   # a foot is smaller than a body
+    for a, b in cat["flip_pairs"]:
+        assert names[a].replace("_left_", "_right_") == names[b]
+    assert len(cat["flip_pairs"]) == 10 * 4
+    info = json.loads(coco_file.read_text())["info"]
+    image = gt.loadImgs(gt.getImgIds()[0])[0]
+    assert (coco_file.parent / info["image_root"] / image["file_name"]).is_file()
+    assert "top left corner" in info["pixels"]
+    same = [{**ann, "score": 1.0} for ann in gt.loadAnns(gt.getAnnIds())]
+    assert _evaluate(gt, same) == pytest.approx(1.0)
+    rng = np.random.default_rng(0)
+    moved = []
+    for ann in same:
+        kp = np.array(ann["keypoints"], dtype=np.float64).reshape(-1, 3)
+        angle = rng.uniform(0, 2 * np.pi, len(kp))
+        kp[:, 0] += 10 * np.cos(angle)
+        kp[:, 1] += 10 * np.sin(angle)
+        moved.append({**ann, "keypoints": kp.ravel().tolist()})
+    assert _evaluate(gt, moved) < 0.9
+
+
 def _seen_points(recs):
     return {(r["frame"], m["label"]): np.where(np.array(m["visibility"])[:, None] == 2,
                                                np.array(m["pixels"]), np.nan)
@@ -177,6 +230,8 @@ def test_deeplabcut_and_sleap_give_back_the_coordinates(annotated):
     expected = _seen_points(records(out))
     dlc = sio.load_dlc_project(out / "dlc" / "config.yaml")
     slp = sio.load_slp(str(out / "annotations" / "labels.slp"), open_videos=False)
+    pairs = {frozenset(n.name for n in s.nodes) for s in slp.skeletons[0].symmetries}
+    assert len(pairs) == 10 * 4 and frozenset({"segment04_left_L2", "segment04_right_L2"}) in pairs
     for labels in (dlc, slp):
         assert len(labels.labeled_frames) == 10
         assert len(labels.skeletons[0].nodes) == len(keypoint_names(10))
