@@ -153,3 +153,24 @@ def contact_sheet(thumbs: list[np.ndarray], captions: list[str], columns: int = 
         draw_text(canvas, caption, x + w // 2, y + h + cap // 2, max(8, int(cap * 0.7)),
                   anchor="cm", colour=(0.1, 0.1, 0.1))
     return canvas
+
+
+#: the colour of ID 0 (no part: the ground, the sky) in a preview of a mask
+NO_PART = (48, 48, 48)
+
+
+def id_colours(ids: np.ndarray, width: int | None = None) -> np.ndarray:
+    """(H, W) integer IDs as an 8-bit RGB picture a person can read: ID 0 dark grey, every
+    other ID its own bright hue (golden-ratio steps round the colour wheel, so neighbouring
+    IDs differ), at most ``width`` pixels wide (every k-th pixel: IDs are not averaged)."""
+    ids = np.asarray(ids)
+    if width is not None and ids.shape[1] > width:
+        step = -(-ids.shape[1] // width)
+        ids = ids[::step, ::step]
+    h6 = (ids.astype(np.float64) * 0.6180339887498949) % 1.0 * 6.0
+    # the hue's pure colour, then HSV at saturation 0.75 and value 0.95
+    rgb = np.clip(np.stack([np.abs(h6 - 3.0) - 1.0, 2.0 - np.abs(h6 - 2.0),
+                            2.0 - np.abs(h6 - 4.0)], axis=-1), 0.0, 1.0)
+    out = (0.95 * (1.0 - 0.75 * (1.0 - rgb)) * 255.0 + 0.5).astype(np.uint8)
+    out[ids == 0] = NO_PART
+    return out

@@ -34,6 +34,7 @@ from mukade.names import (
     ANIMATION,
     CONTACT_SHEET,
     FIGURE,
+    MASK_PREVIEW,
     VIDEO,
     frame_name,
     frame_path,
@@ -231,7 +232,7 @@ def picture_outputs(plan: PicturePlan) -> list[str]:
     if plan.annotations is not None:
         names += [name for f in range(plan.frames)
                   for name in truth_files(f, plan.annotations.depth).values()]
-        names += trackers.tracker_names(plan.annotations, plan.frames)
+        names += trackers.tracker_names(plan.annotations, plan.frames) + [MASK_PREVIEW]
     if plan.stills and plan.figure:
         names.append(FIGURE)
     if plan.sheet:
@@ -429,6 +430,19 @@ class _Pictures:
         if f in self.sheet:
             self.thumbs[f] = composite.downscale(display, THUMB_WIDTH)
 
+    def _mask_preview(self) -> np.ndarray:
+        """The part masks of the contact sheet's frames (else of up to eight frames, evenly
+        spaced), each ID in a colour of its own, captioned with their times."""
+        n = self.plan.frames
+        frames = [f for f in self.sheet if f < n] or sorted(
+            {int(round(x)) for x in np.linspace(0, n - 1, min(8, n))})
+        thumbs = []
+        for f in frames:
+            parts = read_image(self.out.path(truth_files(f, False)["parts"]))[..., 0]
+            thumbs.append(composite.id_colours((parts * 65535.0 + 0.5).astype(np.int64),
+                                               THUMB_WIDTH))
+        return composite.contact_sheet(thumbs, [f"t = {self.traj.time[f]:.1f} s" for f in frames])
+
     def finish(self) -> PictureResult:
         plan, out, made = self.plan, self.out, self.made
         for folder, start, what in FRAME_GROUPS:
@@ -458,6 +472,7 @@ class _Pictures:
                 [f"t = {self.traj.time[f]:.1f} s" for f in self.sheet]))
         if plan.annotations is not None:
             t0 = time.perf_counter()
+            self.write(MASK_PREVIEW, self._mask_preview())
             _write_trackers(out, self.traj, plan, sizes={k: v[0] for k, v in made.items()})
             result.timings["trackers_s"] = time.perf_counter() - t0
         out.remove_cache("frames", r"frame_\d{5}\.png")

@@ -165,6 +165,18 @@ def test_coco_loads_with_pycocotools(annotated):
         assert (x, y, x + w - 1, y + h - 1) == (cols.min(), rows.min(), cols.max(), rows.max())
 
 
+def test_the_masks_have_a_preview_a_person_can_read(annotated):
+    """masks/preview.png: the part masks of a few frames, 8-bit RGB, each part in a bright
+    colour of its own over a dark background (the 16-bit masks look black in a viewer)."""
+    preview = read_image(annotated / "masks" / "preview.png")
+    assert preview.shape[2] == 3
+    pixels = (preview.reshape(-1, 3) * 255 + 0.5).astype(int)
+    colours = {tuple(p) for p in pixels}
+    assert len(colours) > 30                                  # many parts, many colours
+    dark = np.all(pixels == 48, axis=1).mean()
+    assert 0.2 < dark < 0.99                                  # the ground, and the models on it
+
+
 def _evaluate(gt, detections) -> float:
     """COCOeval's keypoint AP of ``detections`` against ``gt``, category by category with
     each one's own OKS sigmas (the set-up docs/annotations.md gives); the mean over them."""
