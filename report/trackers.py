@@ -189,6 +189,9 @@ class _Pair(set):
     def __iter__(self):
         return iter(self.order)
 
+    def __reduce__(self):                  # copies and pickles keep the order too
+        return type(self), self.order
+
 
 def sleap_labels(records: list[dict]):
     """The run as SLEAP labels (a ``sleap_io.Labels``, for ``sleap_io.save_slp``): one

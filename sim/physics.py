@@ -275,11 +275,54 @@ def _actuators_xml(spec: ModelSpec, s: PhysicsSettings) -> str:
     return chr(10).join('    ' + a for a in actuators).strip()
 
 
-def run_xml(spec: ModelSpec, duration: float) -> str:
+def run_xml(spec: ModelSpec, duration: float,
+            colour: tuple[float, float, float] = (0.85, 0.45, 0.15)) -> str:
     """The MJCF that :func:`simulate_physics` runs for a model walking ``duration`` seconds
-    (with its heightfield, off flat ground)."""
+    (with its heightfield, off flat ground), ready to open in MuJoCo's viewer: the same
+    model, its dynamics unchanged, with a light, a chequered floor, the model in its lane's
+    linear ``colour``, and a keyframe ``start``: the pose the run starts in and the servos'
+    commands that hold it (the viewer's "Load key", or ``mj_resetDataKeyframe``)."""
     field = None if spec.world.ground.flat else Field.of(spec, duration)
-    return model_xml(spec, spec.physics, field)
+    return _viewable(model_xml(spec, spec.physics, field), spec, colour)
+
+
+def _viewable(xml: str, spec: ModelSpec, colour: tuple[float, float, float]) -> str:
+    """``xml`` with what MuJoCo's viewer shows but its dynamics never read: a light, the
+    floor's and the body's materials, and the start keyframe (:func:`start_key`)."""
+    rgb = " ".join(_f(c) for c in colour)
+    look = ('\n  <visual><headlight ambient="0.35 0.35 0.35" diffuse="0.5 0.5 0.5"/></visual>'
+            '\n  <asset>\n    <texture name="floor" type="2d" builtin="checker" width="512" '
+            'height="512" rgb1="0.42 0.42 0.40" rgb2="0.32 0.32 0.30"/>\n'
+            '    <material name="floor" texture="floor" texrepeat="10 10" reflectance="0.05"/>\n'
+            f'    <material name="body" rgba="{rgb} 1"/>\n  </asset>')
+    edits = [('<compiler angle="degree" autolimits="true"/>',
+              '<compiler angle="degree" autolimits="true"/>' + look),
+             ('<default class="segment"><geom type="capsule"',
+              '<default class="segment"><geom type="capsule" material="body"'),
+             ('<default class="bone"><geom type="capsule"/>',
+              '<default class="bone"><geom type="capsule" material="body"/>'),
+             ('<geom name="ground" type=', '<geom name="ground" material="floor" type='),
+             ("  <worldbody>\n", '  <worldbody>\n    <light name="sun" pos="0 0 30" '
+              'dir="0.3 0.4 -1" directional="true" diffuse="0.8 0.8 0.8"/>\n')]
+    for old, new in edits:
+        assert xml.count(old) == 1, old
+        xml = xml.replace(old, new)
+    qpos, ctrl = start_key(spec)
+    key = (f'  <keyframe>\n    <key name="start" qpos="{" ".join(map(_f, qpos))}"\n'
+           f'         ctrl="{" ".join(map(_f, ctrl))}"/>\n  </keyframe>\n')
+    return xml.replace("</mujoco>\n", key + "</mujoco>\n")
+
+
+def start_key(spec: ModelSpec) -> tuple[np.ndarray, np.ndarray]:
+    """(qpos, ctrl) of the pose a physics run of ``spec`` starts in: the gait's angles at
+    t = 0 and the head at its height, with the servos' commands at t = 0."""
+    run = _Run(spec, spec.physics, np.array([0.0, 1.0 / 30.0]))
+    commands, n = run.commands, len(run.ids["leg_q"])
+    ctrl = np.zeros(run.model.nu)
+    ctrl[:n] = commands.leg[commands.at(0)].reshape(-1)
+    if spec.physics.body == "driven" and spec.dims.segments > 1:
+        ctrl[n:] = commands.body[commands.at(0)]
+    return np.array(run.data.qpos), ctrl
 
 
 def _mujoco():
@@ -376,7 +419,7 @@ class _Run:
         frame = float(times[1] - times[0]) if len(times) > 1 else settings.timestep
         substeps = max(1, math.ceil(frame / settings.timestep - 1e-9))
         field = None if spec.world.ground.flat else Field.of(spec, float(times[-1]))
-        self.xml = model_xml(spec, settings, field)           # run_xml's, with these settings
+        self.xml = model_xml(spec, settings, field)      # run_xml's, less its looks and key
         self.model = model = mujoco.MjModel.from_xml_string(self.xml)
         model.opt.timestep = frame / substeps
         self.data = data = mujoco.MjData(model)

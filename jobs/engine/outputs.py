@@ -248,7 +248,14 @@ class OutputDir:
             self.fresh.update(r for name in names if (r := relative_path(name)) is not None)
 
     def release(self) -> None:
+        """The run is over, finished or not: the temporaries its workers left (one that was
+        stopped in the middle of a write) go, while the lock still holds the folder; then
+        the lock and the held folders."""
         if self._lock is not None:
+            try:
+                remove_stale_temporaries(self.tmp_folder)
+            except OSError:                       # the folder vanished: nothing to tidy
+                pass
             self._lock.close()
             self._lock = None
         self.folders.close()

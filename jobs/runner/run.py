@@ -143,7 +143,7 @@ def planned_outputs(job: Job, pictures: bool) -> list[str]:
     if job.dataset is not None:
         return [DATASET_MD, DATASET_JSON]
     names = [TRAJECTORY, METRICS, DISTANCES_CSV, DISTANCES_MD, BIOLOGY]
-    names += [name for name, _ in physics_models(job)]
+    names += [name for name, *_ in physics_models(job)]
     if job.plots.enabled:
         fig = console.import_whole("mukade.report.figures")    # matplotlib, Ctrl-C held
         names += [f"{fig.FOLDER}/{n}.{fmt}" for n in fig.NAMES for fmt in ("png", "svg")]
@@ -158,10 +158,10 @@ def planned_outputs(job: Job, pictures: bool) -> list[str]:
     return names
 
 
-def physics_models(job: Job) -> list[tuple[str, object]]:
-    """(file, model) of each model with physics legs: its MJCF goes to
-    ``physics/NN_label.xml`` (NN its place in the job; the label's spaces as '_')."""
-    return [(f"physics/{i:02d}_{spec.label.replace(' ', '_')}.xml", spec)
+def physics_models(job: Job) -> list[tuple[str, object, int]]:
+    """(file, model, its place in the job) of each model with physics legs: its MJCF goes to
+    ``physics/NN_label.xml`` (NN its place; the label's spaces as '_')."""
+    return [(f"physics/{i:02d}_{spec.label.replace(' ', '_')}.xml", spec, i)
             for i, spec in enumerate(job.model_specs()) if reads(spec.gait.legs, "physics")]
 
 
@@ -198,9 +198,11 @@ class _Run:
         paper = {m.label: m.paper_distance for m in job.models
                  if not math.isnan(m.paper_distance)}
         out.write_bytes(TRAJECTORY, traj.to_bytes())
-        for name, spec in physics_models(job):
+        for name, spec, i in physics_models(job):
+            from mukade.scene.style import model_colour
             from mukade.sim.physics import run_xml  # the MJCF, for MuJoCo's viewer
-            out.write_text(name, run_xml(spec, job.info.duration))
+            colour = model_colour(i, job.models[i].colour)          # its lane's, linear
+            out.write_text(name, run_xml(spec, job.info.duration, colour))
         out.write_json(METRICS, metrics.as_json(job.name, paper))
         out.write_text(DISTANCES_CSV, distances_csv(metrics, paper))
         out.write_text(DISTANCES_MD, distances_markdown(metrics, paper,

@@ -5,6 +5,7 @@ command says of a damaged or missing input."""
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 
 import numpy as np
@@ -28,6 +29,53 @@ def test_a_run_writes_each_physics_models_mjcf(tmp_path):
     model = mujoco.MjModel.from_xml_string(xml)
     assert model.nu == 21 * 6 + 20                  # a servo per leg joint and yaw joint
     assert 'friction="1 0.005 0.0001"' in xml
+    # ready to open: a light, materials, and the start keyframe that holds the pose
+    assert model.nlight >= 1 and model.nmat == 2 and model.nkey == 1
+    traj = Trajectory.load(out / "trajectory.npz")
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    mujoco.mj_forward(model, data)
+    head = data.xpos[model.body("s00").id]
+    assert np.allclose(head, traj.body_position[0, 0, 0], atol=0.02)   # the run's start
+    start_z = head[2]
+    for _ in range(int(1.0 / model.opt.timestep)):                     # a second, held
+        mujoco.mj_step(model, data)
+    assert abs(data.xpos[model.body("s00").id][2] - start_z) < 0.05
+    # and it is the model the run simulated: the same bodies, masses and joints
+    from mukade.jobs.format.loader import load_job
+    from mukade.sim import physics
+    spec = load_job(job).model_specs()[0]
+    simulated = mujoco.MjModel.from_xml_string(physics.model_xml(spec, spec.physics))
+    assert (simulated.nq, simulated.nv, simulated.nu) == (model.nq, model.nv, model.nu)
+    assert np.array_equal(simulated.body_mass, model.body_mass)
+
+
+def test_the_physics_model_renders_lit(tmp_path, monkeypatch):
+    """Offscreen (EGL), the model at its start keyframe is neither dark nor one colour."""
+    monkeypatch.setenv("MUJOCO_GL", os.environ.get("MUJOCO_GL", "egl"))
+    import subprocess
+    import sys
+    job = tmp_path / "job.toml"
+    job.write_text('[job]\nname = "p"\nduration = 0.5\nfps = 10\n[plots]\nenabled = false\n'
+                   '[gait]\nlegs = "physics"\n[[models]]\nlabel = "A"\nwalk = 0.5\n'
+                   'undulation = 0.5\n')
+    out = tmp_path / "out"
+    assert main(["simulate", str(job), "--out", str(out), "-q"]) == 0
+    script = (
+        "import sys, mujoco, numpy as np\n"
+        "m = mujoco.MjModel.from_xml_path(sys.argv[1]); d = mujoco.MjData(m)\n"
+        "mujoco.mj_resetDataKeyframe(m, d, 0); mujoco.mj_forward(m, d)\n"
+        "r = mujoco.Renderer(m, 160, 120); cam = mujoco.MjvCamera()\n"
+        "cam.lookat[:] = d.xpos[m.body('s00').id] - [0, 4, 0]; cam.distance = 14\n"
+        "cam.elevation = -35; cam.azimuth = 90\n"
+        "r.update_scene(d, cam); img = r.render()\n"
+        "print(img.mean(), img.std(), len(np.unique(img.reshape(-1, 3), axis=0)))\n")
+    res = subprocess.run([sys.executable, "-c", script, str(out / "physics" / "00_A.xml")],
+                         capture_output=True, text=True, timeout=120)
+    if res.returncode != 0:
+        pytest.skip(f"no offscreen OpenGL here ({res.stderr.strip().splitlines()[-1][:80]})")
+    mean, spread, colours = map(float, res.stdout.split())
+    assert mean > 60 and spread > 10 and colours > 50
 
 
 def test_without_mujoco_a_physics_run_says_so_in_one_line(tiny_job, tmp_path, capsys,
