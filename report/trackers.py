@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import io
 import json
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -137,6 +138,12 @@ def _on_largest(records: list[dict]):
     return largest, names, laid
 
 
+def folder_safe(task: str) -> str:
+    """A run's title as DeepLabCut's task, which names its folders (``dlc-models/...``):
+    letters and digits, every other run of characters one '-'."""
+    return re.sub(r"[^A-Za-z0-9]+", "-", task).strip("-") or SCORER
+
+
 def dlc_files(records: list[dict], task: str) -> dict[str, bytes]:
     """A multi-animal DeepLabCut project's own files: ``config.yaml`` and
     ``labeled-data/video/CollectedData_mukade.csv`` (its images are the frames, named as
@@ -157,7 +164,7 @@ def dlc_files(records: list[dict], task: str) -> dict[str, bytes]:
     names = [[parts[a], parts[b]] for a, b in skeleton(largest)]
     width, height = records[0]["width"], records[0]["height"]
     config = {
-        "Task": task, "scorer": SCORER, "date": "", "multianimalproject": True,
+        "Task": folder_safe(task), "scorer": SCORER, "date": "", "multianimalproject": True,
         "identity": True, "project_path": ".",
         "video_sets": {f"../{DLC_VIDEO}.mp4": {"crop": f"0, {width}, 0, {height}"}},
         "individuals": individuals, "uniquebodyparts": [], "multianimalbodyparts": parts,

@@ -69,6 +69,9 @@ def flip_pairs(segments: int) -> list[tuple[int, int]]:
 
 #: the object keypoint similarity (COCO's OKS) of a keypoint off by its part's radius
 OKS_AT_RADIUS = 0.5
+#: the tightest sigma: COCO's for a person's eyes, its smallest (its keypoint evaluation's
+#: sigmas run from 0.025 to 0.107); a thin leg's joints would be tighter than a pixel
+SIGMA_FLOOR = 0.025
 
 
 def part_radii(dims: Dimensions) -> np.ndarray:
@@ -100,10 +103,12 @@ def keypoint_sigmas(dims: Dimensions) -> list[float]:
     """COCO's per-keypoint OKS sigmas of a model, from each part's size: a keypoint off by
     the radius of the part it marks (:func:`part_radii`) scores :data:`OKS_AT_RADIUS`, at
     the model's own scale, the square root of its area from above (:func:`top_area`). With
-    COCO's OKS = exp(-d^2 / (2 s^2 (2 sigma)^2)) that is sigma = r / (2 s sqrt(2 ln 2)). The
-    frames' masks give each annotation's own area, which is what COCOeval scales by."""
+    COCO's OKS = exp(-d^2 / (2 s^2 (2 sigma)^2)) that is sigma = r / (2 s sqrt(2 ln 2)),
+    but never below :data:`SIGMA_FLOOR`. The frames' masks give each annotation's own area,
+    which is what COCOeval scales by."""
     k = part_radii(dims) / np.sqrt(top_area(dims))
-    return [float(x) for x in k / (2.0 * np.sqrt(-2.0 * np.log(OKS_AT_RADIUS)))]
+    sigma = k / (2.0 * np.sqrt(-2.0 * np.log(OKS_AT_RADIUS)))
+    return [float(x) for x in np.maximum(sigma, SIGMA_FLOOR)]
 
 
 def skeleton(segments: int) -> list[tuple[int, int]]:

@@ -34,8 +34,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .mjcf import model_xml
 from .model import MIN_FRICTION, ModelSpec
-from .physics import _mujoco, model_xml
+from .physics import _mujoco
 
 #: the stable region of omega dt: its value undamped, its growth with the damping ratio, and
 #: its ceiling (see the module's text)

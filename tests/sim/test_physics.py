@@ -8,8 +8,9 @@ import math
 import numpy as np
 import pytest
 
+from mukade.sim.mjcf import model_xml
 from mukade.sim.model import GaitSettings, ModelSpec
-from mukade.sim.physics import PhysicsSettings, model_xml, simulate_physics, targets
+from mukade.sim.physics import PhysicsSettings, simulate_physics, targets
 from mukade.sim.simulate import sample_times
 
 FPS = 30

@@ -241,6 +241,9 @@ def test_deeplabcut_and_sleap_give_back_the_coordinates(annotated):
     out = annotated
     expected = _seen_points(records(out))
     dlc = sio.load_dlc_project(out / "dlc" / "config.yaml")
+    import yaml
+    config = yaml.safe_load((out / "dlc" / "config.yaml").read_text())
+    assert config["Task"] == "Tiny"                 # DeepLabCut names folders after it
     slp = sio.load_slp(str(out / "annotations" / "labels.slp"), open_videos=False)
     pairs = {frozenset(n.name for n in s.nodes) for s in slp.skeletons[0].symmetries}
     assert len(pairs) == 10 * 4 and frozenset({"segment04_left_L2", "segment04_right_L2"}) in pairs

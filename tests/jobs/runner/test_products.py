@@ -43,9 +43,9 @@ def test_a_run_writes_each_physics_models_mjcf(tmp_path):
     assert abs(data.xpos[model.body("s00").id][2] - start_z) < 0.05
     # and it is the model the run simulated: the same bodies, masses and joints
     from mukade.jobs.format.loader import load_job
-    from mukade.sim import physics
+    from mukade.sim import mjcf
     spec = load_job(job).model_specs()[0]
-    simulated = mujoco.MjModel.from_xml_string(physics.model_xml(spec, spec.physics))
+    simulated = mujoco.MjModel.from_xml_string(mjcf.model_xml(spec, spec.physics))
     assert (simulated.nq, simulated.nv, simulated.nu) == (model.nq, model.nv, model.nu)
     assert np.array_equal(simulated.body_mass, model.body_mass)
 
