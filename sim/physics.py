@@ -107,8 +107,9 @@ class PhysicsModel:
     and what only physics has: each foot's normal force (F, N, 2, newtons: its mean over the
     steps since the sample before, so that no jolt is missed or caught by chance; the first
     sample's is the first frame's), the servos' targets (F, N, 2, 3) and the legs' tracking
-    error (measured minus target, radians), the model's mass (kg), the positive work of the
-    servos (J) and the MJCF it ran."""
+    error (measured minus target, radians), the yaw joints' targets (F, N: segment i's joint
+    to the one in front, eq. 3.5's heading difference; NaN for the head), the model's mass
+    (kg), the positive work of the servos (J) and the MJCF it ran."""
 
     body: np.ndarray
     forward: np.ndarray
@@ -119,6 +120,7 @@ class PhysicsModel:
     normal_force: np.ndarray
     target: np.ndarray
     tracking_error: np.ndarray
+    yaw_target: np.ndarray
     mass: float
     positive_work: float
     xml: str
@@ -145,7 +147,7 @@ def simulate_physics(spec: ModelSpec, times: np.ndarray,
     return PhysicsModel(
         body=out["body"], forward=out["forward"], phase=theta, stance=stance,
         feet=out["feet"], angles=out["angles"], normal_force=out["normal"], target=target,
-        tracking_error=out["angles"] - target,
+        tracking_error=out["angles"] - target, yaw_target=out["yaw"],
         mass=float(np.sum(model.body_mass)), positive_work=work, xml=run.xml,
         lag=segment_lag(spec))
 
@@ -185,7 +187,8 @@ class _Run:
         n, F, steps = self.spec.dims.segments, len(times), self.n_steps
         out = {"body": np.empty((F, n, 3)), "forward": np.empty((F, n, 3)),
                "feet": np.empty((F, n, 2, 3)), "angles": np.empty((F, n, 2, 3)),
-               "normal": np.zeros((F, n, 2)), "target": np.empty((F, n, 2, 3))}
+               "normal": np.zeros((F, n, 2)), "target": np.empty((F, n, 2, 3)),
+               "yaw": np.full((F, n), np.nan)}
         at = np.rint(times / model.opt.timestep).astype(np.int64)
         work = 0.0
         driven = self.settings.body == "driven" and n > 1
@@ -202,6 +205,7 @@ class _Run:
                     _sample(model, data, ids, out, f)
                     out["normal"][f] = (touch / count).reshape(n, 2)
                     out["target"][f] = commands.legs[row]
+                    out["yaw"][f, 1:] = commands.yaw[row]
                     touch[:], count = 0.0, 0
                     f += 1
                 if step == steps:

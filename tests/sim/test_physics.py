@@ -73,6 +73,9 @@ def test_the_servos_track_the_fk_angles_within_2_degrees_rms(walking):
         _, yaw = targets(spec(*mix), sample_times(4.0, FPS))
         body = (heading[:, 1:] - heading[:, :-1] - yaw)[FPS // 2:]
         assert math.degrees(math.sqrt(np.mean(body ** 2))) < 2.0, mix
+        # the yaw joints' targets are kept, as the legs' are, for a replay
+        assert np.isnan(r.yaw_target[:, 0]).all()
+        assert np.allclose(r.yaw_target[:, 1:], yaw, rtol=0, atol=1e-12)   # at step times
 
 
 def test_the_feet_carry_the_weight_cycle_by_cycle():
