@@ -33,6 +33,11 @@ def mesh_path(f: int, fmt: str) -> str:
     return f"meshes/{frame_name(f, fmt)}"
 
 
+def physics_model_path(place: int, label: str) -> str:
+    """The MJCF of the physics model at ``place`` in its job (its label's spaces as '_')."""
+    return f"physics/{place:02d}_{label.replace(' ', '_')}.xml"
+
+
 def truth_files(f: int, depth: bool) -> dict[str, str]:
     """{what: file} of frame ``f``'s ground truth in a run's folder: its record, its part and
     instance masks and (``depth``) its depth image."""

@@ -269,6 +269,9 @@ def viewable(xml: str, colour: tuple[float, float, float], qpos: np.ndarray,
     for old, new in edits:
         assert xml.count(old) == 1, old
         xml = xml.replace(old, new)
-    key = (f'  <keyframe>\n    <key name="start" qpos="{" ".join(map(_f, qpos))}"\n'
-           f'         ctrl="{" ".join(map(_f, ctrl))}"/>\n  </keyframe>\n')
+    # every digit of the start state: a contact-rich run carries a difference in the ninth
+    # digit to centimetres within seconds (a replay from it would stray)
+    exact = "{:.17g}".format
+    key = (f'  <keyframe>\n    <key name="start" qpos="{" ".join(map(exact, qpos))}"\n'
+           f'         ctrl="{" ".join(map(exact, ctrl))}"/>\n  </keyframe>\n')
     return xml.replace("</mujoco>\n", key + "</mujoco>\n")

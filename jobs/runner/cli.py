@@ -14,7 +14,7 @@ import sys
 import time
 from pathlib import Path
 
-from mukade.errors import MukadeError, bad_input
+from mukade.errors import FAILED, MukadeError, bad_input
 from mukade.jobs.engine.console import Console, report, run_command, standard_streams
 from mukade.jobs.engine.executors import EXECUTORS, RunOptions, check_address, usable_cores
 from mukade.jobs.engine.provenance import package_versions
@@ -208,6 +208,27 @@ def cmd_plot(args) -> int:
     return 0
 
 
+def cmd_replay(args) -> int:
+    from mukade.sim.replay import TOLERANCE
+
+    from .replay import replay_run  # MuJoCo, only when needed
+    failed = []
+    for folder in args.folders:
+        for r in replay_run(Path(folder)):
+            worst = float(r.deviation.max())
+            share = 100 * worst / max(r.travelled, 1.0)
+            args.console.say(f"{folder}: {r.label}: {r.times[-1]:g} s replayed from its servo "
+                             f"targets; its segments kept within {worst:.3f} m of the run "
+                             f"({share:.2f} % of the {r.travelled:.1f} m it walked; at most "
+                             f"{100 * TOLERANCE:g} %)")
+            if not r.within:
+                failed.append(f"{folder}: {r.label}")
+    if failed:
+        raise MukadeError(f"the replay strayed from the run past the tolerance: "
+                          f"{', '.join(failed)}", FAILED)
+    return 0
+
+
 def cmd_paper(args) -> int:
     from .paper import make_paper  # matplotlib and Mitsuba, only when needed
     started = time.perf_counter()
@@ -277,6 +298,10 @@ COMMANDS = {
              "footholds, body wave; PNG and SVG) from its trajectory.npz",
              ["mukade plot output/verification1",
               "mukade plot output/verification1 output/verification2"]),
+    "replay": ("play a run's physics models again in MuJoCo from the servo targets its "
+               "trajectory keeps, and say how far each replay keeps to the run (exit status 1 "
+               "past the tolerance)",
+               ["mukade replay output/physics", "mukade replay output/slope -v"]),
     "robustness": ("recompute a job's conclusion (its ordering, winner and margins) with each "
                    "setting changed on its own: a ranges table, every trial and a tornado plot",
                    ["mukade robustness paper/verification2",
@@ -317,6 +342,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = command("plot", cmd_plot)
     p.add_argument("folders", nargs="+", metavar="RUN_DIR",
                    help="the folder of a run (as mukade simulate or run wrote it)")
+    p = command("replay", cmd_replay)
+    p.add_argument("folders", nargs="+", metavar="RUN_DIR",
+                   help="the folder of a run with physics legs (as mukade simulate or run wrote "
+                   "it)")
     _paper_arguments(command("paper", cmd_paper))
     command("list", cmd_list)
     p = command("validate", cmd_validate)

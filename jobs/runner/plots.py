@@ -86,25 +86,30 @@ def _update_manifest(out: OutputDir, data: dict | None) -> None:
     out.write_json(MANIFEST, data)
 
 
-def redraw(run_dir: Path) -> list[str]:
-    """``mukade plot RUN_DIR``: the plots of an existing run, drawn again from its
-    ``trajectory.npz`` (and the colours and title of its ``manifest.json``, if there is one)."""
-    run_dir = Path(run_dir)
+def read_run_trajectory(run_dir: Path) -> Trajectory:
+    """A run's ``trajectory.npz``, checked field by field; one that the run's own records
+    prove mukade wrote is read whatever its size (a run with a raised work limit writes
+    larger ones), any other is bounded."""
     path = run_dir / TRAJECTORY
     if not path.is_file():
         raise bad_input(f"{run_dir}: no trajectory.npz; expected the folder of a run "
                         "(mukade simulate or run writes one)")
-    # a trajectory that the run's own records prove mukade wrote is read whatever its size (a
-    # run with a raised work limit writes larger ones); any other is bounded
     records = Records(run_dir)
     records.load()
     bound = None if records.provably_ours(TRAJECTORY) else trajectory.MAX_BYTES
     try:
-        traj = Trajectory.load(path, max_bytes=bound)
+        return Trajectory.load(path, max_bytes=bound)
     except OSError as exc:
         raise cannot_read(path, exc) from None          # the system's words, the path once
     except ValueError as exc:
         raise cannot_read(path, str(exc)) from None
+
+
+def redraw(run_dir: Path) -> list[str]:
+    """``mukade plot RUN_DIR``: the plots of an existing run, drawn again from its
+    ``trajectory.npz`` (and the colours and title of its ``manifest.json``, if there is one)."""
+    run_dir = Path(run_dir)
+    traj = read_run_trajectory(run_dir)
     manifest = _manifest_job(run_dir / MANIFEST)
     overrides, title = _manifest_style(manifest, traj.models)
     out = OutputDir(run_dir)

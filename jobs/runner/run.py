@@ -41,6 +41,7 @@ from mukade.names import (
     SWEEP_JSON,
     TRAJECTORY,
     mesh_path,
+    physics_model_path,
 )
 from mukade.report.biology import biology_markdown
 from mukade.report.tables import distances_csv, distances_markdown
@@ -161,7 +162,7 @@ def planned_outputs(job: Job, pictures: bool) -> list[str]:
 def physics_models(job: Job) -> list[tuple[str, object, int]]:
     """(file, model, its place in the job) of each model with physics legs: its MJCF goes to
     ``physics/NN_label.xml`` (NN its place; the label's spaces as '_')."""
-    return [(f"physics/{i:02d}_{spec.label.replace(' ', '_')}.xml", spec, i)
+    return [(physics_model_path(i, spec.label), spec, i)
             for i, spec in enumerate(job.model_specs()) if reads(spec.gait.legs, "physics")]
 
 

@@ -181,3 +181,19 @@ def test_the_video_is_tagged_bt709(tiny_job, tmp_path, llvm_variant):
                           str(out / "video.mp4")], capture_output=True, text=True)
     video = next(line for line in res.stderr.splitlines() if "Video:" in line)
     assert "yuv420p(tv, bt709" in video and "unknown" not in video, video
+
+
+def test_mukade_replay_plays_a_physics_run_again(tmp_path, capsys):
+    job = tmp_path / "job.toml"
+    job.write_text('[job]\nname = "p"\nduration = 2.0\nfps = 30\n[plots]\nenabled = false\n'
+                   '[body]\nsegments = 9\n[gait]\nlegs = "physics"\n'
+                   '[[models]]\nlabel = "A B"\nwalk = 0.5\nundulation = 0.5\n')
+    out = tmp_path / "out"
+    assert main(["simulate", str(job), "--out", str(out), "-q"]) == 0
+    capsys.readouterr()
+    assert main(["replay", str(out)]) == 0
+    said = capsys.readouterr().out
+    assert "A B: 2 s replayed from its servo targets" in said and "at most 2 %" in said
+    (out / "physics" / "00_A_B.xml").unlink()
+    assert main(["replay", str(out)]) == 2
+    assert "00_A_B.xml: missing" in capsys.readouterr().err
