@@ -39,7 +39,7 @@ import pygltflib as gl
 from mukade.sim.gait import SIDE_SIGN
 from mukade.sim.trajectory import Trajectory
 
-from .pose import model_dimensions, segment_axes
+from .pose import model_dimensions, orientation, quaternion_axes, segment_axes
 from .templates import Template, part_set
 
 #: mukade (z up) -> glTF (y up): a point (x, y, z) becomes (x, z, -y)
@@ -320,12 +320,18 @@ def _model_node(b: GlbBuilder, traj: Trajectory, m: int, token: str, colour, leg
     body = traj.body_position[m, :, :n]                       # (F, n, 3)
     forward = traj.body_forward[m, :, :n]
     pitched = traj.world is not None
-    # a segment's node keeps level axes (its legs yaw about the vertical); off the flat track
-    # its body's mesh hangs from a child node that pitches it
-    level, right, _ = segment_axes(forward, pitched)
-    up = np.broadcast_to(np.array([0.0, 0.0, 1.0]), right.shape)
+    # a segment's node keeps the frame its legs' angles are in: level axes (IK and FK legs yaw
+    # about the vertical), or the segment's own as physics integrates it; off the flat track
+    # its body's mesh hangs from a child node that pitches it out of that frame
+    q = orientation(traj, m)
+    if q is None:
+        level, right, _ = segment_axes(forward, pitched)
+        up = np.broadcast_to(np.array([0.0, 0.0, 1.0]), right.shape)
+        pitch = np.arcsin(np.clip(forward[..., 2], -1.0, 1.0))    # (F, n), nose up
+    else:
+        right, level, up = quaternion_axes(q)
+        pitch = np.arcsin(np.clip(np.sum(forward * up, axis=-1), -1.0, 1.0))
     frames = np.stack([right, level, up], axis=-1)            # columns: the segment axes
-    pitch = np.arcsin(np.clip(forward[..., 2], -1.0, 1.0))    # (F, n), nose up
     angles = traj.joint_angles[m, :, :n]                      # (F, n, 2, 3)
     segments = []
     for i in range(n):

@@ -33,7 +33,14 @@ from mukade.sim.model import Dimensions
 from mukade.sim.trajectory import Trajectory
 
 from .camera import Camera
-from .pose import SceneMesh, leg_points, model_dimensions, segment_axes
+from .pose import (
+    SceneMesh,
+    leg_points,
+    model_dimensions,
+    orientation,
+    quaternion_axes,
+    segment_axes,
+)
 from .templates import body_ends, part_set
 
 SIDES = ("left", "right")
@@ -193,8 +200,13 @@ def keypoints_world(traj: Trajectory, m: int, f: int) -> np.ndarray:
     dims = model_dimensions(traj, m)
     body = traj.body_position[m, f, :n]
     forward = traj.body_forward[m, f, :n]
-    level, _, _ = segment_axes(forward, traj.world is not None)
-    legs = leg_points(body, level, traj.joint_angles[m, f, :n], dims)      # (n, 2, 4, 3)
+    q = orientation(traj, m)
+    if q is None:
+        level, _, _ = segment_axes(forward, traj.world is not None)
+        legs = leg_points(body, level, traj.joint_angles[m, f, :n], dims)  # (n, 2, 4, 3)
+    else:                                     # the segments' own frames, as physics has them
+        right, ahead, up = quaternion_axes(q[f])
+        legs = leg_points(body, ahead, traj.joint_angles[m, f, :n], dims, (right, up))
     ahead, behind = body_ends(dims)
     ends = np.stack([body[0] + ahead * forward[0], body[-1] - behind * forward[-1]])
     return np.concatenate([ends, body, legs.reshape(-1, 3)])

@@ -83,19 +83,45 @@ def segment_axes(forward: np.ndarray, pitched: bool) -> tuple[np.ndarray, ...]:
 
 
 def leg_points(body: np.ndarray, forward: np.ndarray, angles: np.ndarray,
-               dims: Dimensions) -> np.ndarray:
+               dims: Dimensions, axes: tuple[np.ndarray, np.ndarray] | None = None
+               ) -> np.ndarray:
     """(..., n, 2, 4, 3) hip, end of L0, knee and foot tip of every leg, by forward kinematics
-    of the joint angles. body, forward : (..., n, 3); angles : (..., n, 2, 3)."""
-    right = _right_of(forward)
+    of the joint angles. body, forward : (..., n, 3); angles : (..., n, 2, 3); ``axes``: the
+    segments' (right, up) axes where they roll or pitch (physics legs), else the level
+    frame's (right of ``forward``, and +z)."""
+    right, up = (_right_of(forward), UP) if axes is None else axes
     out = SIDE_SIGN[:, None] * right[..., None, :]                        # (..., n, 2, 3)
     yaw, q1, q2 = angles[..., 0], angles[..., 1], angles[..., 2]
     d = np.cos(yaw)[..., None] * out + np.sin(yaw)[..., None] * forward[..., None, :]
+    lift = up if axes is None else up[..., None, :]
     hip = body[..., None, :] + dims.hip_offset * out
     coxa = hip + dims.coxa_length * d
-    knee = coxa + dims.femur_length * (np.cos(q1)[..., None] * d + np.sin(q1)[..., None] * UP)
+    knee = coxa + dims.femur_length * (np.cos(q1)[..., None] * d + np.sin(q1)[..., None] * lift)
     q12 = q1 + q2
-    foot = knee + dims.tibia_length * (np.cos(q12)[..., None] * d + np.sin(q12)[..., None] * UP)
+    foot = knee + dims.tibia_length * (np.cos(q12)[..., None] * d
+                                       + np.sin(q12)[..., None] * lift)
     return np.stack([hip, coxa, knee, foot], axis=-2)
+
+
+def quaternion_axes(q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(..., 3) each: the right (x), forward (y) and up (z) axes of unit quaternions (..., 4),
+    w, x, y, z (the columns of their rotation matrices)."""
+    w, x, y, z = np.moveaxis(np.asarray(q, dtype=np.float64), -1, 0)
+    right = np.stack([1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)], -1)
+    forward = np.stack([2 * (x * y - w * z), 1 - 2 * (x * x + z * z), 2 * (y * z + w * x)], -1)
+    up = np.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], -1)
+    return right, forward, up
+
+
+def orientation(traj: Trajectory, m: int) -> np.ndarray | None:
+    """(F, n, 4) model ``m``'s segments' orientations where the trajectory has them (physics
+    legs: the frame their legs' angles are in), else None (their legs hang from the level
+    frame of their heading)."""
+    q = traj.body_orientation
+    if q is None:
+        return None
+    q = q[m, :, :traj.segments(m)]
+    return q if np.isfinite(q).all() else None
 
 
 class _GroupPoser:
@@ -105,6 +131,7 @@ class _GroupPoser:
 
     def __init__(self, traj: Trajectory, models: list[int]):
         self.models = models
+        self.own = self._oriented(traj, models)
         self.dims = model_dimensions(traj, models[0])
         self.n = self.dims.segments
         self.parts: PartSet = part_set(self.dims)
@@ -133,18 +160,37 @@ class _GroupPoser:
         self.joint_radius = np.array(p.joint_radius)[:, None, None]
         self.up = np.broadcast_to(UP, (len(models), n, 3))
 
+    @staticmethod
+    def _oriented(traj: Trajectory, models: list[int]) -> np.ndarray | None:
+        """(G,) which of the group's models have their segments' orientations (physics
+        legs), or None where none has."""
+        if traj.body_orientation is None:
+            return None
+        own = np.array([orientation(traj, m) is not None for m in models])
+        return own if own.any() else None
+
     def pose(self, traj: Trajectory, f: int) -> tuple[np.ndarray, np.ndarray]:
         """(G, body vertices, 3) and (G, legs vertices, 3) float32 of the group's models."""
         n, p, g = self.n, self.parts, len(self.models)
         body = traj.body_position[self.models, f, :n]                       # (G, n, 3)
         forward = traj.body_forward[self.models, f, :n]
         level, right, up = segment_axes(forward, traj.world is not None)
+        legs_axes, own = None, self.own
+        if own is not None:               # physics legs: each segment's frame as MuJoCo has it
+            qr, qf, qu = quaternion_axes(np.where(own[:, None, None], traj.body_orientation[
+                self.models, f, :n], np.array([1.0, 0.0, 0.0, 0.0])))
+            o = own[:, None, None]
+            right, forward, level = (np.where(o, qr, right), np.where(o, qf, forward),
+                                     np.where(o, qf, level))
+            legs_axes = (right, np.where(o, qu, UP))
+            up = np.where(o, qu, up)
         frames = np.stack([right, forward, up], axis=-2)                    # (G, n, 3, 3)
         segs = body[..., None, :] + p.segment.vertices @ frames
         head = body[:, 0, None, :] + p.head.vertices @ frames[:, 0]
         body_v = np.concatenate([head, segs.reshape(g, -1, 3)], axis=1)
 
-        pts = leg_points(body, level, traj.joint_angles[self.models, f, :n], self.dims)
+        pts = leg_points(body, level, traj.joint_angles[self.models, f, :n], self.dims,
+                         legs_axes)
         start, end = pts[..., :3, :], pts[..., 1:, :]                       # (G, n, 2, 3, 3)
         axis = end - start
         length = np.linalg.norm(axis, axis=-1, keepdims=True)
@@ -153,6 +199,9 @@ class _GroupPoser:
         reach = pts[..., 3, :] - pts[..., 0, :]
         side = np.zeros(reach.shape)                                       # UP x reach
         side[..., 0], side[..., 1] = 0.0 - reach[..., 1], reach[..., 0]
+        if legs_axes is not None:         # a rolled segment's legs: its own up x reach
+            side = np.where(own[:, None, None, None], _cross(legs_axes[1][..., None, :], reach),
+                            side)
         side /= np.maximum(np.linalg.norm(side, axis=-1, keepdims=True), 1e-12)
         side = np.broadcast_to(side[..., None, :], axis.shape)
         x = axis / np.maximum(length, 1e-12)

@@ -110,6 +110,7 @@ def _fill_physics(out: dict, holds: list, models: Sequence[ModelSpec], members: 
         out["foot_force"][i, :, :w] = m.normal_force
         out["joint_target"][i, :, :w] = m.target
         out["body_target"][i, :, :w] = m.yaw_target
+        out["body_orientation"][i, :, :w] = m.orientation
         out["mass"][i], out["positive_work"][i] = m.mass, m.positive_work
 
 
@@ -169,7 +170,7 @@ CONTROLLERS: dict[str, Controller] = {c.name: c for c in (
                paired_with="ik", dashed=True, course_problem=_fk_course),
     Controller("physics", "physics", "physics legs", ("physics",), _fill_physics,
                arrays={"foot_force": ("M", "F", "N", 2), "joint_target": ("M", "F", "N", 2, 3),
-                       "body_target": ("M", "F", "N"),
+                       "body_target": ("M", "F", "N"), "body_orientation": ("M", "F", "N", 4),
                        "mass": ("M",), "positive_work": ("M",)},
                has_mass=True, prescribed=True, course_problem=_steered_stride),
 )}

@@ -108,8 +108,10 @@ class PhysicsModel:
     steps since the sample before, so that no jolt is missed or caught by chance; the first
     sample's is the first frame's), the servos' targets (F, N, 2, 3) and the legs' tracking
     error (measured minus target, radians), the yaw joints' targets (F, N: segment i's joint
-    to the one in front, eq. 3.5's heading difference; NaN for the head), the model's mass
-    (kg), the positive work of the servos (J) and the MJCF it ran."""
+    to the one in front, eq. 3.5's heading difference; NaN for the head), each segment's
+    orientation as MuJoCo integrates it (F, N, 4: a unit quaternion w, x, y, z of the
+    segment's axes, right, forward and up, in the world), the model's mass (kg), the positive
+    work of the servos (J) and the MJCF it ran."""
 
     body: np.ndarray
     forward: np.ndarray
@@ -121,6 +123,7 @@ class PhysicsModel:
     target: np.ndarray
     tracking_error: np.ndarray
     yaw_target: np.ndarray
+    orientation: np.ndarray
     mass: float
     positive_work: float
     xml: str
@@ -148,6 +151,7 @@ def simulate_physics(spec: ModelSpec, times: np.ndarray,
         body=out["body"], forward=out["forward"], phase=theta, stance=stance,
         feet=out["feet"], angles=out["angles"], normal_force=out["normal"], target=target,
         tracking_error=out["angles"] - target, yaw_target=out["yaw"],
+        orientation=out["orientation"],
         mass=float(np.sum(model.body_mass)), positive_work=work, xml=run.xml,
         lag=segment_lag(spec))
 
@@ -188,7 +192,7 @@ class _Run:
         out = {"body": np.empty((F, n, 3)), "forward": np.empty((F, n, 3)),
                "feet": np.empty((F, n, 2, 3)), "angles": np.empty((F, n, 2, 3)),
                "normal": np.zeros((F, n, 2)), "target": np.empty((F, n, 2, 3)),
-               "yaw": np.full((F, n), np.nan)}
+               "yaw": np.full((F, n), np.nan), "orientation": np.empty((F, n, 4))}
         at = np.rint(times / model.opt.timestep).astype(np.int64)
         work = 0.0
         driven = self.settings.body == "driven" and n > 1
@@ -202,6 +206,9 @@ class _Run:
                 row = commands.at(step)
                 while f < F and at[f] == step:
                     watch.check(data, step * model.opt.timestep)
+                    # mj_step leaves the positions of the state it stepped from: recompute
+                    # them for the state reached, so that feet and angles are of one instant
+                    mujoco.mj_kinematics(model, data)
                     _sample(model, data, ids, out, f)
                     out["normal"][f] = (touch / count).reshape(n, 2)
                     out["target"][f] = commands.legs[row]
@@ -350,9 +357,10 @@ def _ids(mujoco, model, n: int) -> dict[str, np.ndarray]:
 
 
 def _sample(model, data, ids: dict, out: dict, f: int) -> None:
-    """Record sample ``f``: centres, forward axes, foot tips, joint angles."""
+    """Record sample ``f``: centres, forward axes, orientations, foot tips, joint angles."""
     n = len(ids["segments"])
     out["body"][f] = data.xpos[ids["segments"]]
+    out["orientation"][f] = data.xquat[ids["segments"]]
     out["forward"][f] = data.xmat[ids["segments"]].reshape(n, 3, 3)[:, :, 1]
     out["feet"][f] = data.site_xpos[ids["tips"]].reshape(n, 2, 3)
     out["angles"][f] = data.qpos[ids["leg_q"]].reshape(n, 2, 3)

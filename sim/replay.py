@@ -93,6 +93,7 @@ def replay(xml: str, traj: Trajectory, m: int) -> Replay:
                                    k / steps, frame)
             data.ctrl[:] = value + lead * rate
             mujoco.mj_step(model, data)
+        mujoco.mj_kinematics(model, data)          # the positions of the state reached
         deviation[f + 1] = np.linalg.norm(data.xpos[bodies] - traj.body_position[m, f + 1, :n],
                                           axis=1).max()
     head = traj.body_position[m, :, 0, :2]

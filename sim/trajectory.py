@@ -25,8 +25,8 @@ MAX_BYTES = 2 << 30
 
 #: arrays a trajectory may lack: ``legs`` (a file of an earlier mukade), those only physics
 #: legs have (a run without any), and the world's (a run on the straight, flat track)
-OPTIONAL = ("legs", "foot_force", "joint_target", "body_target", "mass", "positive_work",
-            "world", "ground_grid")
+OPTIONAL = ("legs", "foot_force", "joint_target", "body_target", "body_orientation", "mass",
+            "positive_work", "world", "ground_grid")
 #: per-model dimensions stored beside the arrays (each an (M,) array of that name)
 DIMENSION_KEYS = ("segments", "segment_spacing", "segment_length", "segment_width", "hip_offset",
                   "leg_reach", "body_height", "coxa_length", "femur_length", "tibia_length")
@@ -53,7 +53,9 @@ class Trajectory:
     residual).
     foot_force : (M, F, N, 2) each foot's normal force from the ground, newtons; joint_target
     : (M, F, N, 2, 3) the legs' servos' targets; body_target : (M, F, N) the yaw joints'
-    targets, radians (segment i's joint to the one in front; NaN for the head); mass : (M,)
+    targets, radians (segment i's joint to the one in front; NaN for the head);
+    body_orientation : (M, F, N, 4) each segment's orientation as MuJoCo integrates it, a
+    unit quaternion (w, x, y, z) of its axes (right, forward, up); mass : (M,)
     kg; positive_work : (M,) the servos' positive work over the run, J. Physics legs only:
     NaN for the other models, and None (not in the file) where no model has physics legs.
     world : () str, the course and the ground as JSON (``mukade.sim.world``); ground_grid :
@@ -82,6 +84,7 @@ class Trajectory:
     foot_force: np.ndarray | None = None
     joint_target: np.ndarray | None = None
     body_target: np.ndarray | None = None
+    body_orientation: np.ndarray | None = None
     mass: np.ndarray | None = None
     positive_work: np.ndarray | None = None
     world: np.ndarray | None = None
@@ -227,7 +230,7 @@ _LAYOUT = [("time", "f", "F"), ("walk", "fi", "M"), ("undulation", "fi", "M"),
            ("ik_residual", "f", "MFN2")] + [(k, "fiu", "M") for k in DIMENSION_KEYS]
 #: the arrays of physics legs, where a trajectory has them
 _PHYSICS_LAYOUT = [("foot_force", "f", "MFN2"), ("joint_target", "f", "MFN23"),
-                   ("body_target", "f", "MFN"),
+                   ("body_target", "f", "MFN"), ("body_orientation", "f", "MFN4"),
                    ("mass", "f", "M"), ("positive_work", "f", "M")]
 #: arrays that must be finite within each model's own segments (padding is NaN)
 _FINITE = ("body_position", "body_forward", "phase", "foot_position", "joint_angles")
@@ -247,7 +250,7 @@ def _damage(arrays: dict) -> str | None:
         return f"body_position has shape {body.shape}; expected (M, F, N, 3)"
     size = {"M": len(labels), "F": len(time), "N": body.shape[2],
             "K": arrays["footholds"].shape[1] if arrays["footholds"].ndim == 3 else -1,
-            "2": 2, "3": 3}
+            "2": 2, "3": 3, "4": 4}
     problem = _layout_damage(arrays, _LAYOUT, size)
     if problem:
         return problem

@@ -215,3 +215,25 @@ def test_a_newer_trajectory_is_refused_with_a_reason(exported, tmp_path):
     np.savez(path, **arrays)
     with pytest.raises(ValueError, match="schema version"):
         Trajectory.load(path)
+
+
+@pytest.mark.parametrize("ground", [{}, {"kind": "slope", "angle_deg": 8.0}])
+def test_physics_feet_in_the_animation_are_the_trajectorys(ground, tmp_path):
+    """Physics segments roll and pitch as MuJoCo integrates them: the animation hangs each
+    leg from its segment's own frame (body_orientation), so its feet are the trajectory's
+    to 0.01 mm, read as three.js's loader reads the file, on flat ground and up a slope."""
+    pytest.importorskip("mujoco")
+    world = build.ground(**ground) if ground else build.TRACK
+    traj = build.trajectory("tiny", duration=1.0, world=world, legs="physics")
+    glb = Glb(build.export(traj, tmp_path / "run").joinpath("animation.glb").read_bytes())
+    assert traj.body_orientation is not None
+    worst = 0.0
+    for f in range(0, len(traj.time), 3):
+        pose = glb.pose(float(traj.time[f]))
+        for m, label in enumerate(traj.labels):
+            for i in range(traj.segments(m)):
+                for side, name in enumerate(("left", "right")):
+                    got = glb.world(glb.names[f"{label}_segment{i:02d}_{name}_foot"], pose)
+                    worst = max(worst, np.linalg.norm(got[:3, 3] - to_y_up(
+                        traj.foot_position[m, f, i, side])))
+    assert worst < 1e-5, worst

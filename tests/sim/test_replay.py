@@ -47,4 +47,5 @@ def test_the_start_keyframe_holds_every_digit_of_the_run_start():
         data.ctrl[:n * 6] = commands.leg[row].reshape(-1)
         data.ctrl[n * 6:] = commands.body[row]
         mujoco.mj_step(model, data)
+    mujoco.mj_kinematics(model, data)
     assert np.array_equal(data.xpos[head], traj.body_position[0, -1, 0])
