@@ -16,15 +16,21 @@ from mukade.jobs.runner.cli import main
 from mukade.sim.trajectory import SCHEMA_VERSION, Trajectory
 
 
-def test_a_run_writes_each_physics_models_mjcf(tmp_path):
-    import mujoco
-
+def physics_run(tmp_path, duration: float = 1.0, fps: int = 10, more: str = ""):
+    """(job file, run folder) of one model "A B" with physics legs, simulated."""
     job = tmp_path / "job.toml"
-    job.write_text('[job]\nname = "p"\nduration = 1.0\nfps = 10\n[plots]\nenabled = false\n'
-                   '[gait]\nlegs = "physics"\n[physics]\nfriction = 1.0\n'
+    job.write_text(f'[job]\nname = "p"\nduration = {duration}\nfps = {fps}\n[plots]\n'
+                   f'enabled = false\n{more}[gait]\nlegs = "physics"\n'
                    '[[models]]\nlabel = "A B"\nwalk = 0.5\nundulation = 0.5\n')
     out = tmp_path / "out"
     assert main(["simulate", str(job), "--out", str(out), "-q"]) == 0
+    return job, out
+
+
+def test_a_run_writes_each_physics_models_mjcf(tmp_path):
+    import mujoco
+
+    job, out = physics_run(tmp_path, more="[physics]\nfriction = 1.0\n")
     xml = (out / "physics" / "00_A_B.xml").read_text()
     model = mujoco.MjModel.from_xml_string(xml)
     assert model.nu == 21 * 6 + 20                  # a servo per leg joint and yaw joint
@@ -55,12 +61,7 @@ def test_the_physics_model_renders_lit(tmp_path, monkeypatch):
     monkeypatch.setenv("MUJOCO_GL", os.environ.get("MUJOCO_GL", "egl"))
     import subprocess
     import sys
-    job = tmp_path / "job.toml"
-    job.write_text('[job]\nname = "p"\nduration = 0.5\nfps = 10\n[plots]\nenabled = false\n'
-                   '[gait]\nlegs = "physics"\n[[models]]\nlabel = "A"\nwalk = 0.5\n'
-                   'undulation = 0.5\n')
-    out = tmp_path / "out"
-    assert main(["simulate", str(job), "--out", str(out), "-q"]) == 0
+    _, out = physics_run(tmp_path, duration=0.5)
     script = (
         "import sys, mujoco, numpy as np\n"
         "m = mujoco.MjModel.from_xml_path(sys.argv[1]); d = mujoco.MjData(m)\n"
@@ -70,7 +71,7 @@ def test_the_physics_model_renders_lit(tmp_path, monkeypatch):
         "cam.elevation = -35; cam.azimuth = 90\n"
         "r.update_scene(d, cam); img = r.render()\n"
         "print(img.mean(), img.std(), len(np.unique(img.reshape(-1, 3), axis=0)))\n")
-    res = subprocess.run([sys.executable, "-c", script, str(out / "physics" / "00_A.xml")],
+    res = subprocess.run([sys.executable, "-c", script, str(out / "physics" / "00_A_B.xml")],
                          capture_output=True, text=True, timeout=120)
     if res.returncode != 0:
         pytest.skip(f"no offscreen OpenGL here ({res.stderr.strip().splitlines()[-1][:80]})")
@@ -184,12 +185,7 @@ def test_the_video_is_tagged_bt709(tiny_job, tmp_path, llvm_variant):
 
 
 def test_mukade_replay_plays_a_physics_run_again(tmp_path, capsys):
-    job = tmp_path / "job.toml"
-    job.write_text('[job]\nname = "p"\nduration = 2.0\nfps = 30\n[plots]\nenabled = false\n'
-                   '[body]\nsegments = 9\n[gait]\nlegs = "physics"\n'
-                   '[[models]]\nlabel = "A B"\nwalk = 0.5\nundulation = 0.5\n')
-    out = tmp_path / "out"
-    assert main(["simulate", str(job), "--out", str(out), "-q"]) == 0
+    _, out = physics_run(tmp_path, duration=2.0, fps=30, more="[body]\nsegments = 9\n")
     capsys.readouterr()
     assert main(["replay", str(out)]) == 0
     said = capsys.readouterr().out
