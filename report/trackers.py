@@ -25,7 +25,14 @@ import numpy as np
 from mukade.errors import MukadeError
 from mukade.files import json_safe
 from mukade.names import frame_path
-from mukade.scene.keypoints import flip_pairs, keypoint_names, segments_of, skeleton
+from mukade.scene.keypoints import (
+    flip_pairs,
+    keypoint_names,
+    keypoint_subset,
+    segments_of,
+    skeleton,
+    subset_edges,
+)
 
 #: the scorer's name in DeepLabCut's files
 SCORER = "mukade"
@@ -69,17 +76,21 @@ PIXELS = ("continuous: (0, 0) is the top left corner of the top left pixel, pixe
           "read x - 0.5, y - 0.5")
 
 
-def coco(records: list[dict], title: str, legend: dict) -> dict:
+def coco(records: list[dict], title: str, legend: dict, every: int | None = None) -> dict:
     """The run as a COCO keypoints dataset: an image per frame, an annotation per model seen
     on it (keypoints [x, y, v], box, area, RLE mask), a category per body plan with its
     skeleton, its per-keypoint OKS ``sigmas`` and its left/right ``flip_pairs`` (0-based
     keypoint indices), from the run's ``legend`` (:func:`mukade.render.annotate.truth_legend`).
-    ``file_name`` is relative to the run's folder, the file's ``info.image_root``."""
+    ``file_name`` is relative to the run's folder, the file's ``info.image_root``. With
+    ``every``, the keypoints are the reduced set
+    (:func:`mukade.scene.keypoints.keypoint_subset`)."""
     cats = plans(records)
+    keep = {n: keypoint_subset(n, every) for n in cats}
     categories = [{"id": i + 1, "name": f"myriapod_{n}_segments", "supercategory": "myriapod",
-                   "keypoints": keypoint_names(n),
-                   "skeleton": [[a + 1, b + 1] for a, b in skeleton(n)],
-                   "sigmas": legend["sigmas"][str(n)], "flip_pairs": legend["flip_pairs"][str(n)]}
+                   "keypoints": [keypoint_names(n)[k] for k in keep[n]],
+                   "skeleton": [[a + 1, b + 1] for a, b in subset_edges(n, every, skeleton(n))],
+                   "sigmas": [legend["sigmas"][str(n)][k] for k in keep[n]],
+                   "flip_pairs": [list(p) for p in subset_edges(n, every, flip_pairs(n))]}
                   for i, n in enumerate(cats)]
     images, annotations = [], []
     for rec in records:
@@ -90,12 +101,13 @@ def coco(records: list[dict], title: str, legend: dict) -> dict:
         for model in rec["models"]:
             if not annotated(model):
                 continue
-            v = np.asarray(model["visibility"])
-            xy = np.array(model["pixels"], dtype=np.float64)
+            n = segments_of(len(model["visibility"]))
+            v = np.asarray(model["visibility"])[keep[n]]
+            xy = np.array(model["pixels"], dtype=np.float64)[keep[n]]
             flat = np.column_stack([np.where(v[:, None] > 0, xy, 0.0), v]).ravel()
             annotations.append({
                 "id": len(annotations) + 1, "image_id": image_id,
-                "category_id": cats.index(segments_of(len(v))) + 1,
+                "category_id": cats.index(n) + 1,
                 "keypoints": [float(x) if i % 3 < 2 else int(x) for i, x in enumerate(flat)],
                 "num_keypoints": int(np.count_nonzero(v)),
                 "bbox": model["bbox"] or [0, 0, 0, 0], "area": model["area"],
@@ -111,8 +123,10 @@ def coco(records: list[dict], title: str, legend: dict) -> dict:
             "categories": categories}
 
 
-def coco_bytes(records: list[dict], title: str, legend: dict) -> bytes:
-    return (json.dumps(coco(records, title, legend), separators=(",", ":")) + "\n").encode()
+def coco_bytes(records: list[dict], title: str, legend: dict, every: int | None = None
+               ) -> bytes:
+    return (json.dumps(coco(records, title, legend, every), separators=(",", ":"))
+            + "\n").encode()
 
 
 def _seen(model: dict) -> np.ndarray:
@@ -122,18 +136,23 @@ def _seen(model: dict) -> np.ndarray:
     return xy
 
 
-def _on_largest(records: list[dict]):
-    """(the largest body plan, its keypoint names, and a function that lays a model's seen
-    keypoints on them: (K, 2) pixels, NaN where the model has no such keypoint or does not
-    see it)."""
+def _on_largest(records: list[dict], every: int | None = None):
+    """(the largest body plan, its keypoint names (the reduced set's, with ``every``), and a
+    function that lays a model's seen keypoints on them: (K, 2) pixels, NaN where the model
+    has no such keypoint or does not see it)."""
     largest = max(plans(records))
-    names = keypoint_names(largest)
+    names = [keypoint_names(largest)[k] for k in keypoint_subset(largest, every)]
     column = {name: k for k, name in enumerate(names)}
-    where = {n: [column[name] for name in keypoint_names(n)] for n in plans(records)}
+    where = {}
+    for n in plans(records):
+        own = keypoint_names(n)
+        pairs = [(column[own[k]], k) for k in keypoint_subset(n, every) if own[k] in column]
+        where[n] = ([c for c, _ in pairs], [k for _, k in pairs])
 
     def laid(model: dict) -> np.ndarray:
         points = np.full((len(names), 2), np.nan)
-        points[where[segments_of(len(model["visibility"]))]] = _seen(model)
+        to, of = where[segments_of(len(model["visibility"]))]
+        points[to] = _seen(model)[of]
         return points
     return largest, names, laid
 
@@ -144,13 +163,13 @@ def folder_safe(task: str) -> str:
     return re.sub(r"[^A-Za-z0-9]+", "-", task).strip("-") or SCORER
 
 
-def dlc_files(records: list[dict], task: str) -> dict[str, bytes]:
+def dlc_files(records: list[dict], task: str, every: int | None = None) -> dict[str, bytes]:
     """A multi-animal DeepLabCut project's own files: ``config.yaml`` and
     ``labeled-data/video/CollectedData_mukade.csv`` (its images are the frames, named as
     the CSV's rows)."""
     import pandas as pd
     import yaml
-    largest, parts, laid = _on_largest(records)
+    largest, parts, laid = _on_largest(records, every)
     individuals = [m["label"] for m in records[0]["models"]]
     columns = pd.MultiIndex.from_tuples(
         [(SCORER, ind, part, c) for ind in individuals for part in parts for c in ("x", "y")],
@@ -161,7 +180,7 @@ def dlc_files(records: list[dict], task: str) -> dict[str, bytes]:
         [("labeled-data", DLC_VIDEO, Path(frame_path(rec["frame"])).name) for rec in records])
     text = io.StringIO()
     pd.DataFrame(rows, index=index, columns=columns).to_csv(text)
-    names = [[parts[a], parts[b]] for a, b in skeleton(largest)]
+    names = [[parts[a], parts[b]] for a, b in subset_edges(largest, every, skeleton(largest))]
     width, height = records[0]["width"], records[0]["height"]
     config = {
         "Task": folder_safe(task), "scorer": SCORER, "date": "", "multianimalproject": True,
@@ -200,15 +219,17 @@ class _Pair(set):
         return type(self), self.order
 
 
-def sleap_labels(records: list[dict]):
+def sleap_labels(records: list[dict], every: int | None = None):
     """The run as SLEAP labels (a ``sleap_io.Labels``, for ``sleap_io.save_slp``): one
     skeleton, the largest body plan's (a smaller model leaves the rest empty, as in
     DeepLabCut), a track per model, one video of the frames (named relative to the labels
     file's folder, ``annotations/``)."""
     import sleap_io as sio
-    largest, names, laid = _on_largest(records)
-    plan = sio.Skeleton(nodes=names, edges=[(names[a], names[b]) for a, b in skeleton(largest)],
-                        symmetries=[(names[a], names[b]) for a, b in flip_pairs(largest)],
+    largest, names, laid = _on_largest(records, every)
+    edges = subset_edges(largest, every, skeleton(largest))
+    mirror = subset_edges(largest, every, flip_pairs(largest))
+    plan = sio.Skeleton(nodes=names, edges=[(names[a], names[b]) for a, b in edges],
+                        symmetries=[(names[a], names[b]) for a, b in mirror],
                         name=f"myriapod_{largest}_segments")
     for symmetry in plan.symmetries:
         # a symmetry's nodes are a set of objects hashed by their address: written in that
@@ -267,14 +288,16 @@ class TrackerFiles:
 
 
 def tracker_files(records: list[dict], legend: dict, settings, title: str) -> TrackerFiles:
+    every = settings.every if settings.keypoints == "reduced" else None
     """The trackers' formats that ``settings`` (the job's ``[annotations]``) ask for, from the
     frames' own ``records`` and the run's ``legend``
     (:func:`mukade.render.annotate.truth_legend`)."""
     files = {LEGEND: (json.dumps(json_safe(legend), indent=2, allow_nan=False) + "\n").encode()}
     if settings.coco:
-        files[COCO] = coco_bytes(records, title, legend)
+        files[COCO] = coco_bytes(records, title, legend, every)
     images = {}
     if settings.dlc:
-        files.update({f"dlc/{name}": data for name, data in dlc_files(records, title).items()})
+        files.update({f"dlc/{name}": data
+                      for name, data in dlc_files(records, title, every).items()})
         images = {f"dlc/{name}": frame for name, frame in dlc_images(records).items()}
-    return TrackerFiles(files, sleap_labels(records) if settings.sleap else None, images)
+    return TrackerFiles(files, sleap_labels(records, every) if settings.sleap else None, images)

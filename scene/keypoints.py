@@ -66,6 +66,37 @@ def segments_of(keypoints: int) -> int:
     return (keypoints - 2) // (1 + len(SIDES) * len(JOINTS))
 
 
+def keypoint_subset(segments: int, every: int | None = None) -> list[int]:
+    """Indices into :func:`keypoint_names` of the keypoints the trackers' files hold: all of
+    them (``every`` None), or a reduced set: the head and the tail, every ``every``-th
+    segment's centre from the head (and the last segment's), and those segments' feet."""
+    if every is None:
+        return list(range(keypoint_count(segments)))
+    index = {name: k for k, name in enumerate(keypoint_names(segments))}
+    kept = sorted(set(range(0, segments, every)) | {segments - 1})
+    return ([index["head"], index["tail"]] + [index[f"segment{i:02d}"] for i in kept]
+            + [index[f"segment{i:02d}_{side}_foot"] for i in kept for side in SIDES])
+
+
+def subset_edges(segments: int, every: int | None, edges: list[tuple[int, int]]
+                 ) -> list[tuple[int, int]]:
+    """``edges`` between keypoints (of the full set) as edges of the subset (positions in
+    :func:`keypoint_subset`); the reduced set's own skeleton where ``edges`` is its
+    :func:`skeleton`: the chain head, centres, tail, and each kept centre to its feet."""
+    subset = keypoint_subset(segments, every)
+    where = {k: j for j, k in enumerate(subset)}
+    if every is None or edges != skeleton(segments):
+        return [(where[a], where[b]) for a, b in edges if a in where and b in where]
+    names = keypoint_names(segments)
+    kept = [names[k] for k in subset]
+    centres = [j for j, name in enumerate(kept) if name.startswith("segment") and "_" not in name]
+    chain = [kept.index("head"), *centres, kept.index("tail")]
+    out = list(zip(chain, chain[1:]))
+    for j in centres:
+        out += [(j, kept.index(f"{kept[j]}_{side}_foot")) for side in SIDES]
+    return out
+
+
 def flip_pairs(segments: int) -> list[tuple[int, int]]:
     """Each left keypoint with its right partner, as pairs of indices into
     :func:`keypoint_names` (what a mirrored picture swaps)."""

@@ -410,6 +410,15 @@ class Annotations:
                      "`labeled-data/video/CollectedData_mukade.csv` and the frames)")
     sleap: bool = flag(True, doc="`annotations/labels.slp`: SLEAP labels (sleap-io) of the "
                        "frames")
+    keypoints: str = choice("all", ("all", "reduced"),
+                            doc="the keypoints of the trackers' files (COCO, DeepLabCut, "
+                            "SLEAP): `all` (per segment its centre and each leg's four "
+                            "joints: 191 for 21 segments), or `reduced`: the head, the tail, "
+                            "every `every`-th segment's centre and its two feet (the frames' "
+                            "own records keep them all)")
+    every: int = num(3, lo=1, hi=100, integer=True,
+                     doc="with `keypoints = \"reduced\"`: every how many segments, from the "
+                     "head (the last segment is always kept)")
 
 
 MESH_FORMATS = ("none", "glb", "ply")

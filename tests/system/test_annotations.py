@@ -341,3 +341,27 @@ def test_a_body_too_long_for_sleap_is_refused_up_front(tiny_job, capsys):
     job = tiny_job("annotations.enabled=true", "render.labels=false", "body.segments=60",
                    "annotations.sleap=false")
     assert main(["validate", str(job)]) == 0
+
+
+def test_a_reduced_keypoint_set_in_every_trackers_file(module_job, tmp_path, llvm_variant):
+    """annotations.keypoints = "reduced": the head, the tail, every 3rd segment's centre (and
+    the last's) and their feet, in COCO (with its sigmas, flip pairs and skeleton), DeepLabCut
+    and SLEAP alike; COCOeval still scores the ground truth 1.0; the frames' records keep all."""
+    import sleap_io as sio
+    from pycocotools.coco import COCO
+    out = annotate(module_job(*ANNOTATED[:5], name="reduced.toml"), tmp_path / "out",
+                   llvm_variant, "--set", 'annotations.keypoints="reduced"')
+    want = ["head", "tail", "segment00", "segment03", "segment06", "segment09"]
+    want += [f"segment{i:02d}_{s}_foot" for i in (0, 3, 6, 9) for s in ("left", "right")]
+    gt = COCO(str(out / "annotations" / "coco.json"))
+    (cat,) = gt.loadCats(gt.getCatIds())
+    assert cat["keypoints"] == want and len(cat["sigmas"]) == len(want)
+    assert len(cat["skeleton"]) == len(want) - 1 and len(cat["flip_pairs"]) == 4
+    assert all(len(a["keypoints"]) == 3 * len(want) for a in gt.loadAnns(gt.getAnnIds()))
+    same = [{**a, "score": 1.0} for a in gt.loadAnns(gt.getAnnIds())]
+    assert _evaluate(gt, same) == pytest.approx(1.0)
+    slp = sio.load_slp(str(out / "annotations" / "labels.slp"), open_videos=False)
+    assert slp.skeletons[0].node_names == want and len(slp.skeletons[0].symmetries) == 4
+    dlc = sio.load_dlc_project(out / "dlc" / "config.yaml")
+    assert sorted(dlc.skeletons[0].node_names) == sorted(want)     # its own order
+    assert len(records(out)[0]["models"][0]["pixels"]) == len(keypoint_names(10))
