@@ -410,6 +410,11 @@ class Annotations:
                      "`labeled-data/video/CollectedData_mukade.csv` and the frames)")
     sleap: bool = flag(True, doc="`annotations/labels.slp`: SLEAP labels (sleap-io) of the "
                        "frames")
+    sleap_frames: str = choice("auto", ("auto", "embedded", "linked"),
+                               doc="SLEAP labels with the frames in them (`embedded`: the file "
+                               "opens from any folder), or linked to `frames/` (sleap-io finds "
+                               "them from `annotations/` only); `auto` embeds a run of up to "
+                               "50 million pixels of frames")
     keypoints: str = choice("all", ("all", "reduced"),
                             doc="the keypoints of the trackers' files (COCO, DeepLabCut, "
                             "SLEAP): `all` (per segment its centre and each leg's four "

@@ -55,6 +55,8 @@ from mukade.scene.frames import Scene
 from mukade.scene.gltf import trajectory_tokens
 from mukade.sim.trajectory import Trajectory
 
+from . import sleap_files
+
 THUMB_WIDTH = 240
 #: frames per chunk of work handed to a worker
 FRAMES_PER_CHUNK = 12
@@ -252,10 +254,13 @@ def _write_trackers(out: OutputDir, traj: Trajectory, plan: PicturePlan,
     for name in ours:
         out.write_bytes(name, made.files[name])
     if made.sleap is not None:
+        size = plan.image
+        folder = out.root if sleap_files.embeds(plan.annotations.sleap_frames, plan.frames,
+                                                size.width, size.height) else None
+
         def save(path):
-            import sleap_io as sio
             try:
-                sio.save_slp(made.sleap, str(path), verbose=False)
+                sleap_files.save(made.sleap, path, folder)
             except ValueError as exc:
                 raise trackers.sleap_problem(exc, records) from None
         out.write_saved(trackers.SLEAP, save, ".slp")

@@ -365,3 +365,19 @@ def test_a_reduced_keypoint_set_in_every_trackers_file(module_job, tmp_path, llv
     dlc = sio.load_dlc_project(out / "dlc" / "config.yaml")
     assert sorted(dlc.skeletons[0].node_names) == sorted(want)     # its own order
     assert len(records(out)[0]["models"][0]["pixels"]) == len(keypoint_names(10))
+
+
+def test_the_sleap_labels_open_from_any_folder(annotated, tmp_path, monkeypatch):
+    """A small run's SLEAP labels carry their frames (annotations.sleap_frames = "auto"):
+    sleap-io opens them from another folder, each frame the run's own, and no byte of the
+    file names the folder it was written in."""
+    import sleap_io as sio
+    monkeypatch.chdir(tmp_path)
+    path = annotated / "annotations" / "labels.slp"
+    labels = sio.load_slp(str(path))
+    assert len(labels.labeled_frames) == 10
+    first = labels.labeled_frames[0]
+    frame = read_image(annotated / "frames" / f"frame_{first.frame_idx:05d}.png")[..., :3]
+    got = np.asarray(labels.video[first.frame_idx])[..., :3]
+    assert np.array_equal(got, (frame * 255 + 0.5).astype(np.uint8))
+    assert str(annotated).encode() not in path.read_bytes()
