@@ -253,9 +253,10 @@ def sleap_labels(records: list[dict], every: int | None = None):
     return sio.Labels(labeled_frames=frames, videos=[video], skeletons=[plan], tracks=tracks)
 
 
-def sleap_problem(exc: ValueError, records: list[dict]) -> MukadeError:
-    """The error of labels that SLEAP's file cannot hold (its keypoints a model)."""
-    return MukadeError(f"SLEAP labels cannot hold {len(_on_largest(records)[1])} keypoints a "
+def sleap_problem(exc: ValueError, labels) -> MukadeError:
+    """The error of ``labels`` (:func:`sleap_labels`) that SLEAP's file cannot hold (its
+    skeleton's keypoints, the reduced set's where it is one)."""
+    return MukadeError(f"SLEAP labels cannot hold {len(labels.skeletons[0].nodes)} keypoints a "
                        f"model ({str(exc).splitlines()[0][:120]}); expected "
                        "annotations.sleap = false for bodies this long")
 

@@ -231,12 +231,12 @@ def keypoints_world(traj: Trajectory, m: int, f: int) -> np.ndarray:
     dims = model_dimensions(traj, m)
     body = traj.body_position[m, f, :n]
     forward = traj.body_forward[m, f, :n]
-    q = orientation(traj, m)
+    q = orientation(traj, m, f)
     if q is None:
         level, _, _ = segment_axes(forward, traj.world is not None)
         legs = leg_points(body, level, traj.joint_angles[m, f, :n], dims)  # (n, 2, 4, 3)
     else:                                     # the segments' own frames, as physics has them
-        right, ahead, up = quaternion_axes(q[f])
+        right, ahead, up = quaternion_axes(q)
         legs = leg_points(body, ahead, traj.joint_angles[m, f, :n], dims, (right, up))
     ahead, behind = body_ends(dims)
     ends = np.stack([body[0] + ahead * forward[0], body[-1] - behind * forward[-1]])

@@ -113,14 +113,15 @@ def quaternion_axes(q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return right, forward, up
 
 
-def orientation(traj: Trajectory, m: int) -> np.ndarray | None:
+def orientation(traj: Trajectory, m: int, f: int | None = None) -> np.ndarray | None:
     """(F, n, 4) model ``m``'s segments' orientations where the trajectory has them (physics
     legs: the frame their legs' angles are in), else None (their legs hang from the level
-    frame of their heading)."""
+    frame of their heading); with ``f``, (n, 4) at sample ``f`` alone (a frame's work does
+    not grow with the run's length)."""
     q = traj.body_orientation
     if q is None:
         return None
-    q = q[m, :, :traj.segments(m)]
+    q = q[m, slice(None) if f is None else f, :traj.segments(m)]
     return q if np.isfinite(q).all() else None
 
 

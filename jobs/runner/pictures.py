@@ -262,7 +262,7 @@ def _write_trackers(out: OutputDir, traj: Trajectory, plan: PicturePlan,
             try:
                 sleap_files.save(made.sleap, path, folder)
             except ValueError as exc:
-                raise trackers.sleap_problem(exc, records) from None
+                raise trackers.sleap_problem(exc, made.sleap) from None
         out.write_saved(trackers.SLEAP, save, ".slp")
     for name in made.files:
         if name not in ours:
