@@ -121,15 +121,12 @@ def _sim(cls, name: str, **override) -> dict:
     return out
 
 
-_G = GaitSettings()
-
-
 @dataclass(frozen=True)
 class Gait:
     cycle_speed: float = num(**_sim(GaitSettings, "cycle_speed"), lo=0, hi=50, lo_open=True)
-    undulation_max_deg: float = num(**_sim(GaitSettings, "undulation_max",
-                                    default=math.degrees(_G.undulation_max), unit="degrees"),
-                                                         lo=0, hi=180, hi_open=True)
+    undulation_max_deg: float = num(**_sim(GaitSettings, "undulation_max", unit="degrees",
+                                           default=math.degrees(GaitSettings().undulation_max)),
+                                    lo=0, hi=180, hi_open=True)
     swing_height: float = num(**_sim(GaitSettings, "swing_height"), lo=0, hi=5)
     legs: str = choice(**_sim(GaitSettings, "legs", unit=None), options=controller_names())
     body_phase: float = num(**_sim(GaitSettings, "body_phase"), lo=-2 * math.pi, hi=2 * math.pi)
@@ -149,9 +146,6 @@ class Gait:
         keys = {f.name for f in fields(self)} - {"undulation_max_deg"}
         return GaitSettings(undulation_max=math.radians(self.undulation_max_deg),
                             **{k: getattr(self, k) for k in keys})
-
-
-_D = Dimensions()
 
 
 @dataclass(frozen=True)
@@ -178,16 +172,10 @@ class IK:
     tolerance: float = num(**_sim(IKSettings, "tolerance"), lo=0, hi=0.1, lo_open=True)
 
 
-_F = FKSettings()
-
-
 @dataclass(frozen=True)
 class FK:
     step: float = num(**_sim(FKSettings, "step"), lo=0, hi=math.pi / 4, lo_open=True)
     smoothing: float = num(**_sim(FKSettings, "smoothing"), lo=0, hi=1, lo_open=True)
-
-
-_P = PhysicsSettings()
 
 
 @dataclass(frozen=True)
