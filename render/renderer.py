@@ -118,7 +118,6 @@ class FrameRenderer:
         if threads is not None and variant.startswith("llvm"):
             self.dr.set_thread_count(threads)
         self.jit = not variant.startswith("scalar")
-        self.width, self.height, self.spp = camera.width, camera.height, self.image.spp
         desc: dict = {"type": "scene", **self._lighting(scene.light)}
         self._sun = scene.light.sun_direction
         desc["sensor"] = {
@@ -136,7 +135,6 @@ class FrameRenderer:
         self.plane = self._flat_ground(ground)
         self._enclose(moving, camera)
         self._ground_out = False
-        self.sampling = self.image.sampling
         self._adaptive: dict[tuple[int, Criteria], AdaptiveRender] = {}
         #: the adaptive renderer of the last adaptive frame (its refined pixels)
         self.last_adaptive: AdaptiveRender | None = None
@@ -147,6 +145,24 @@ class FrameRenderer:
         #: the last adaptive frame's samples' IDs and depths, where :meth:`keep_samples` asks
         #: for them (:class:`.adaptive.SampleHits`); else None
         self.hits = None
+
+    @property
+    def width(self) -> int:
+        return self.image.width
+
+    @property
+    def height(self) -> int:
+        return self.image.height
+
+    @property
+    def spp(self) -> int:
+        """samples in every pixel (uniform) or in a refined pixel (adaptive)"""
+        return self.image.spp
+
+    @property
+    def sampling(self) -> str:
+        """``adaptive`` or ``uniform``, as this renderer's variant renders it"""
+        return self.image.sampling
 
     def keep_samples(self, ids, depth: bool) -> None:
         """Keep what each camera sample of an adaptive frame saw, for annotations: ``ids(si,
