@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mukade.sim.controllers import CONTROLLERS
 from mukade.sim.gait import SIDE_SIGN
 from mukade.sim.model import Dimensions
 from mukade.sim.trajectory import DIMENSION_KEYS, Trajectory
@@ -114,12 +115,13 @@ def quaternion_axes(q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def orientation(traj: Trajectory, m: int, f: int | None = None) -> np.ndarray | None:
-    """(F, n, 4) model ``m``'s segments' orientations where the trajectory has them (physics
-    legs: the frame their legs' angles are in), else None (their legs hang from the level
-    frame of their heading); with ``f``, (n, 4) at sample ``f`` alone (a frame's work does
-    not grow with the run's length)."""
+    """(F, n, 4) model ``m``'s segments' orientations where they are their own (a controller
+    that rolls them, physics: the frame its legs' angles are in), else None: their legs hang
+    from the level frame of their heading, which the poses take from ``body_forward`` (the
+    trajectory's quaternion of it is the same frame, to 1e-15); with ``f``, (n, 4) at sample
+    ``f`` alone (a frame's work does not grow with the run's length)."""
     q = traj.body_orientation
-    if q is None:
+    if q is None or (traj.legs is not None and not CONTROLLERS[str(traj.legs[m])].rolls):
         return None
     q = q[m, slice(None) if f is None else f, :traj.segments(m)]
     return q if np.isfinite(q).all() else None

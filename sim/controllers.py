@@ -31,6 +31,8 @@ class Controller:
     arrays : the trajectory's arrays only it fills, by name, with their axes (``M`` models,
     ``F`` samples, ``N`` segments, numbers for fixed sizes); other controllers' rows hold NaN.
     solves_ik : its feet are placed by inverse kinematics, so ``ik_residual`` is its.
+    rolls : its segments roll and pitch out of their heading's level frame, and it fills
+    ``body_orientation`` with their own orientations (the others' are their headings).
     has_mass : its body has mass and contact: forces, work and cost of transport are measured.
     prescribed : its joint angles are prescribed by each leg's own phase, so its legs must
     swing clear of the ground (the FK postures) and its segments lag by ``gait.leg_waves``.
@@ -50,6 +52,7 @@ class Controller:
     fill: Fill
     arrays: dict[str, tuple] = field(default_factory=dict)
     solves_ik: bool = False
+    rolls: bool = False
     has_mass: bool = False
     prescribed: bool = False
     chain: bool = False
@@ -172,7 +175,7 @@ CONTROLLERS: dict[str, Controller] = {c.name: c for c in (
                arrays={"foot_force": ("M", "F", "N", 2), "joint_target": ("M", "F", "N", 2, 3),
                        "body_target": ("M", "F", "N"), "body_orientation": ("M", "F", "N", 4),
                        "mass": ("M",), "positive_work": ("M",)},
-               has_mass=True, prescribed=True, course_problem=_steered_stride),
+               rolls=True, has_mass=True, prescribed=True, course_problem=_steered_stride),
 )}
 
 

@@ -84,6 +84,9 @@ def simulate(models: Sequence[ModelSpec], times: np.ndarray, fps: float) -> Traj
     else:
         stacked = _merge(models, times)
 
+    stacked["body_orientation"] = heading_orientation(
+        stacked["body_forward"], stacked.get("body_orientation"),
+        [CONTROLLERS[spec.gait.legs].rolls for spec in models])
     table = [asdict(spec.dims) for spec in models]
     dims = {k: np.array([row[k] for row in table]) for k in DIMENSION_KEYS}
     return Trajectory(
@@ -95,6 +98,25 @@ def simulate(models: Sequence[ModelSpec], times: np.ndarray, fps: float) -> Traj
         lane_x=np.array([spec.lane_x for spec in models], dtype=np.float64),
         dims=dims, legs=np.array([spec.gait.legs for spec in models]),
         **_world_arrays(world), **stacked)
+
+
+def heading_orientation(forward: np.ndarray, own: np.ndarray | None,
+                        rolls: Sequence[bool]) -> np.ndarray:
+    """(M, F, N, 4) every segment's orientation, a unit quaternion (w, x, y, z) of the frame
+    its legs' joint angles are in: a model whose controller ``rolls`` its segments keeps its
+    rows of ``own`` (physics: MuJoCo's); the others' is their heading, the level frame whose
+    forward axis is ``forward`` (M, F, N, 3) with its climb (off the flat track) taken out,
+    turned about +z by the yaw psi = atan2(-forward_x, forward_y), unwrapped
+    along the run so that each segment's quaternion turns smoothly (no sign jumps)."""
+    psi = np.unwrap(np.arctan2(-forward[..., 0], forward[..., 1]), axis=1)          # (M, F, N)
+    half = 0.5 * psi
+    q = np.zeros(forward.shape[:-1] + (4,))
+    q[..., 0], q[..., 3] = np.cos(half), np.sin(half)
+    q[np.isnan(psi)] = np.nan                                           # padding stays NaN
+    for m, r in enumerate(rolls):
+        if r:
+            q[m] = own[m]
+    return q
 
 
 def _world_arrays(world: World) -> dict[str, np.ndarray]:

@@ -54,10 +54,12 @@ class Trajectory:
     foot_force : (M, F, N, 2) each foot's normal force from the ground, newtons; joint_target
     : (M, F, N, 2, 3) the legs' servos' targets; body_target : (M, F, N) the yaw joints'
     targets, radians (segment i's joint to the one in front; NaN for the head);
-    body_orientation : (M, F, N, 4) each segment's orientation as MuJoCo integrates it, a
-    unit quaternion (w, x, y, z) of its axes (right, forward, up); mass : (M,)
-    kg; positive_work : (M,) the servos' positive work over the run, J. Physics legs only:
-    NaN for the other models, and None (not in the file) where no model has physics legs.
+    body_orientation : (M, F, N, 4) each segment's orientation, a unit quaternion (w, x, y, z)
+    of the frame its legs' angles are in, axes (right, forward, up): physics legs' as MuJoCo
+    integrates it, IK and FK legs' their heading's level frame (every model's; None in a file
+    of an earlier mukade). mass : (M,) kg; positive_work : (M,) the servos' positive work over
+    the run, J. Those but body_orientation are physics legs' only: NaN for the other models,
+    and None (not in the file) where no model has physics legs.
     world : () str, the course and the ground as JSON (``mukade.sim.world``); ground_grid :
     (rows, cols) a height map's heights, metres. None (not in the file) for a run on the
     straight track over flat ground, the thesis' world.
@@ -228,7 +230,7 @@ _LAYOUT = [("time", "f", "F"), ("walk", "fi", "M"), ("undulation", "fi", "M"),
            ("foot_stance", "b", "MFN2"), ("foothold_id", "iu", "MFN2"),
            ("footholds", "f", "MK3"), ("joint_angles", "f", "MFN23"),
            ("ik_residual", "f", "MFN2")] + [(k, "fiu", "M") for k in DIMENSION_KEYS]
-#: the arrays of physics legs, where a trajectory has them
+#: the arrays of physics legs (and every model's orientation), where a trajectory has them
 _PHYSICS_LAYOUT = [("foot_force", "f", "MFN2"), ("joint_target", "f", "MFN23"),
                    ("body_target", "f", "MFN"), ("body_orientation", "f", "MFN4"),
                    ("mass", "f", "M"), ("positive_work", "f", "M")]

@@ -195,8 +195,9 @@ def test_the_trajectory_documents_every_array(exported):
                 rows[name] = (cells[1], cells[2])
     with np.load(out / "trajectory.npz") as data:
         assert set(data.files) <= set(rows)         # every array of the file is documented
-        # and every documented one is in it, but those only physics legs have
-        assert set(rows) - set(data.files) == set(OPTIONAL) - {"legs"}
+        # and every documented one is in it, but those only physics legs have (every model
+        # has its orientation)
+        assert set(rows) - set(data.files) == set(OPTIONAL) - {"legs", "body_orientation"}
         for name in data.files:
             shape, dtype = rows[name]
             kind = "str" if data[name].dtype.kind == "U" else str(data[name].dtype)
@@ -217,16 +218,19 @@ def test_a_newer_trajectory_is_refused_with_a_reason(exported, tmp_path):
         Trajectory.load(path)
 
 
+@pytest.mark.parametrize("legs", ["ik", "fk", "physics"])
 @pytest.mark.parametrize("ground", [{}, {"kind": "slope", "angle_deg": 8.0}])
-def test_physics_feet_in_the_animation_are_the_trajectorys(ground, tmp_path):
-    """Physics segments roll and pitch as MuJoCo integrates them: the animation hangs each
-    leg from its segment's own frame (body_orientation), so its feet are the trajectory's
-    to 0.01 mm, read as three.js's loader reads the file, on flat ground and up a slope."""
-    pytest.importorskip("mujoco")
+def test_feet_in_the_animation_are_the_trajectorys(ground, legs, tmp_path):
+    """Every segment's node takes its frame from body_orientation (physics segments roll and
+    pitch as MuJoCo integrates them; IK and FK segments keep their heading), so the
+    animation's feet are the trajectory's to 0.01 mm, read as three.js's loader reads the
+    file, for every controller, on flat ground and up a slope."""
+    if legs == "physics":
+        pytest.importorskip("mujoco")
     world = build.ground(**ground) if ground else build.TRACK
-    traj = build.trajectory("tiny", duration=1.0, world=world, legs="physics")
+    traj = build.trajectory("tiny", duration=1.0, world=world, legs=legs)
     glb = Glb(build.export(traj, tmp_path / "run").joinpath("animation.glb").read_bytes())
-    assert traj.body_orientation is not None
+    assert np.isfinite(traj.body_orientation).all()
     worst = 0.0
     for f in range(0, len(traj.time), 3):
         pose = glb.pose(float(traj.time[f]))

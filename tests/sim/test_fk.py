@@ -18,6 +18,7 @@ from mukade.sim.friction import dry_median, dry_median_path
 from mukade.sim.model import Dimensions, GaitSettings, ModelSpec
 from mukade.sim.posture import swing_problem
 from mukade.sim.simulate import sample_times, simulate
+from mukade.sim.world import GroundSpec, PathSpec, World
 
 FK = GaitSettings(legs="fk")
 MIXES = [(1.0, 0.0), (0.33, 0.66), (0.5, 0.5), (0.0, 1.0), (0.0, 0.0)]
@@ -92,6 +93,48 @@ def test_ik_feet_are_the_forward_kinematics_of_their_angles_too():
                     sample_times(2.0, 30), 30)
     for m in range(traj.models):
         assert np.abs(feet_from_angles(traj, m) - traj.foot_position[m]).max() < 1e-9
+
+
+def feet_from_orientation(traj, m):
+    """The foot tips by the one formula docs/trajectory.md gives every controller: right,
+    forward and up are the columns of body_orientation's rotation."""
+    n = traj.segments(m)
+    d = {k: float(v[m]) for k, v in traj.dims.items()}
+    w, x, y, z = np.moveaxis(traj.body_orientation[m, :, :n], -1, 0)
+    right = np.stack([1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)], -1)
+    fwd = np.stack([2 * (x * y - w * z), 1 - 2 * (x * x + z * z), 2 * (y * z + w * x)], -1)
+    up = np.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], -1)
+    outward = np.stack([-right, right], axis=2)
+    yaw, l1, l2 = np.moveaxis(traj.joint_angles[m, :, :n], -1, 0)
+    along = np.cos(yaw)[..., None] * outward + np.sin(yaw)[..., None] * fwd[:, :, None]
+    reach = (d["coxa_length"] + d["femur_length"] * np.cos(l1)
+             + d["tibia_length"] * np.cos(l1 + l2))
+    height = d["femur_length"] * np.sin(l1) + d["tibia_length"] * np.sin(l1 + l2)
+    return (traj.body_position[m, :, :n, None] + d["hip_offset"] * outward
+            + reach[..., None] * along + height[..., None] * up[:, :, None])
+
+
+@pytest.mark.parametrize("legs", ["ik", "fk"])
+@pytest.mark.parametrize("world", [World(), World(PathSpec(kind="arc", radius=25.0),
+                                                  GroundSpec(kind="slope", angle_deg=6.0))])
+def test_every_segment_has_its_orientation_and_the_feet_follow_it(legs, world):
+    """IK and FK segments' body_orientation is their heading's level frame: unit
+    quaternions, up +z, forward body_forward without its climb, no sign flip from sample to
+    sample; the feet are the documented formula of it and the angles."""
+    specs = [ModelSpec(f"m{i}", w, u, lane_x=8.0 * i, gait=GaitSettings(legs=legs),
+                       world=world) for i, (w, u) in enumerate(MIXES[:3])]
+    traj = simulate(specs, sample_times(2.0, 30), 30)
+    q = traj.body_orientation
+    assert q.shape == traj.body_position.shape[:3] + (4,)
+    assert np.abs(np.linalg.norm(q, axis=-1) - 1).max() < 1e-12
+    assert np.abs(q[..., 1:3]).max() == 0.0                           # a turn about z
+    assert (np.sum(q[:, 1:] * q[:, :-1], axis=-1) > 0).all()
+    level = traj.body_forward[..., :2] / np.linalg.norm(traj.body_forward[..., :2], axis=-1,
+                                                        keepdims=True)
+    psi = 2 * np.arctan2(q[..., 3], q[..., 0])
+    assert np.abs(np.stack([-np.sin(psi), np.cos(psi)], -1) - level).max() < 1e-12
+    for m in range(traj.models):
+        assert np.abs(feet_from_orientation(traj, m) - traj.foot_position[m]).max() < 1e-9
 
 
 def slips_by_hand(traj, m):
