@@ -9,7 +9,9 @@ leaves the rest empty. Pixel
 coordinates are continuous, (0, 0) the top left corner of the top left pixel. COCO keeps every
 keypoint on the picture with its flag (2 seen, 1 hidden); DeepLabCut and SLEAP have no flag for
 a hidden point, so they hold the seen ones only (a hidden one is left empty, NaN). Nothing here
-holds a date or an absolute path: the same run gives the same bytes in any folder.
+holds a date or an absolute path, but DeepLabCut's ``config.yaml``: its ``project_path`` is the
+project's folder, as DeepLabCut itself keeps it (its ``read_config`` rewrites the file where it
+is another); every other byte is the same in any folder.
 """
 
 from __future__ import annotations
@@ -38,8 +40,13 @@ from mukade.scene.keypoints import (
 SCORER = "mukade"
 #: the folder under ``dlc/labeled-data/`` (DeepLabCut names it after the video's stem)
 DLC_VIDEO = "video"
-#: a DeepLabCut project's own files, under ``dlc/`` (its images are the run's frames)
-DLC_FILES = ("config.yaml", f"labeled-data/{DLC_VIDEO}/CollectedData_{SCORER}.csv")
+#: a DeepLabCut project's own files, under ``dlc/`` (its images are the run's frames): the
+#: labels as DeepLabCut's training reads them (.h5, pandas' table under ``df_with_missing``)
+#: and as its GUI and a person read them (.csv)
+DLC_FILES = ("config.yaml", f"labeled-data/{DLC_VIDEO}/CollectedData_{SCORER}.h5",
+             f"labeled-data/{DLC_VIDEO}/CollectedData_{SCORER}.csv")
+#: the key of DeepLabCut's labels in their .h5
+DLC_KEY = "df_with_missing"
 
 
 def plans(records: list[dict]) -> list[int]:
@@ -163,12 +170,16 @@ def folder_safe(task: str) -> str:
     return re.sub(r"[^A-Za-z0-9]+", "-", task).strip("-") or SCORER
 
 
-def dlc_files(records: list[dict], task: str, every: int | None = None) -> dict[str, bytes]:
-    """A multi-animal DeepLabCut project's own files: ``config.yaml`` and
-    ``labeled-data/video/CollectedData_mukade.csv`` (its images are the frames, named as
-    the CSV's rows)."""
+def dlc_files(records: list[dict], task: str, project: Path, every: int | None = None
+              ) -> dict[str, bytes]:
+    """A multi-animal DeepLabCut project's own files (:data:`DLC_FILES`): ``config.yaml`` and
+    the labels, ``labeled-data/video/CollectedData_mukade.h5`` and ``.csv`` (its images are
+    the frames, named as the rows). ``project``: the project's folder (``dlc/`` of the run),
+    which the config names as DeepLabCut does (absolute, links resolved)."""
     import pandas as pd
     import yaml
+
+    from .hdf5 import pandas_hdf_bytes
     largest, parts, laid = _on_largest(records, every)
     individuals = [m["label"] for m in records[0]["models"]]
     columns = pd.MultiIndex.from_tuples(
@@ -178,24 +189,30 @@ def dlc_files(records: list[dict], task: str, every: int | None = None) -> dict[
     rows = rows.reshape(len(records), -1)
     index = pd.MultiIndex.from_tuples(
         [("labeled-data", DLC_VIDEO, Path(frame_path(rec["frame"])).name) for rec in records])
+    table = pd.DataFrame(rows, index=index, columns=columns)
     text = io.StringIO()
-    pd.DataFrame(rows, index=index, columns=columns).to_csv(text)
-    names = [[parts[a], parts[b]] for a, b in subset_edges(largest, every, skeleton(largest))]
+    table.to_csv(text)
+    edges = subset_edges(largest, every, skeleton(largest))
     width, height = records[0]["width"], records[0]["height"]
+    # DeepLabCut 3's own keys for a PyTorch multi-animal project (its read_config adds
+    # ``engine`` and rewrites the file where it is missing); paf_graph is the skeleton as
+    # indices into multianimalbodyparts, what paf_graph="config" derives from it
     config = {
         "Task": folder_safe(task), "scorer": SCORER, "date": "", "multianimalproject": True,
-        "identity": True, "project_path": ".",
+        "identity": True, "project_path": str(Path(project).resolve()), "engine": "pytorch",
         "video_sets": {f"../{DLC_VIDEO}.mp4": {"crop": f"0, {width}, 0, {height}"}},
         "individuals": individuals, "uniquebodyparts": [], "multianimalbodyparts": parts,
-        "bodyparts": "MULTI!", "skeleton": names, "skeleton_color": "black",
+        "bodyparts": "MULTI!", "skeleton": [[parts[a], parts[b]] for a, b in edges],
+        "paf_graph": [sorted((int(a), int(b))) for a, b in edges], "skeleton_color": "black",
         "start": 0, "stop": 1, "numframes2pick": len(records), "pcutoff": 0.6,
         "dotsize": 4, "alphavalue": 0.7, "colormap": "rainbow", "TrainingFraction": [0.95],
-        "iteration": 0, "default_net_type": "dlcrnet_ms5",
-        "default_augmenter": "multi-animal-imgaug",
-        "snapshotindex": -1, "batch_size": 8, "cropping": False,
+        "iteration": 0, "default_net_type": "resnet_50", "default_augmenter": "albumentations",
+        "default_track_method": "ellipse", "snapshotindex": -1, "detector_snapshotindex": -1,
+        "batch_size": 8, "detector_batch_size": 1, "cropping": False,
         "x1": 0, "x2": width, "y1": 0, "y2": height, "corner2move2": [50, 50],
         "move2corner": True}
     return dict(zip(DLC_FILES, (yaml.safe_dump(config, sort_keys=False).encode(),
+                                pandas_hdf_bytes(table, DLC_KEY),
                                 text.getvalue().encode())))
 
 
@@ -288,17 +305,19 @@ class TrackerFiles:
     images: dict[str, str]
 
 
-def tracker_files(records: list[dict], legend: dict, settings, title: str) -> TrackerFiles:
-    every = settings.every if settings.keypoints == "reduced" else None
+def tracker_files(records: list[dict], legend: dict, settings, title: str, folder: Path
+                  ) -> TrackerFiles:
     """The trackers' formats that ``settings`` (the job's ``[annotations]``) ask for, from the
     frames' own ``records`` and the run's ``legend``
-    (:func:`mukade.render.annotate.truth_legend`)."""
+    (:func:`mukade.render.annotate.truth_legend`), for the run in ``folder``."""
+    every = settings.every if settings.keypoints == "reduced" else None
     files = {LEGEND: (json.dumps(json_safe(legend), indent=2, allow_nan=False) + "\n").encode()}
     if settings.coco:
         files[COCO] = coco_bytes(records, title, legend, every)
     images = {}
     if settings.dlc:
         files.update({f"dlc/{name}": data
-                      for name, data in dlc_files(records, title, every).items()})
+                      for name, data in dlc_files(records, title, Path(folder) / "dlc",
+                                                  every).items()})
         images = {f"dlc/{name}": frame for name, frame in dlc_images(records).items()}
     return TrackerFiles(files, sleap_labels(records, every) if settings.sleap else None, images)

@@ -395,7 +395,7 @@ class Annotations:
     coco: bool = flag(True, doc="`annotations/coco.json`: COCO keypoints (one category per "
                       "body plan, RLE masks, boxes, the skeleton)")
     dlc: bool = flag(True, doc="`dlc/`: a multi-animal DeepLabCut project (`config.yaml`, "
-                     "`labeled-data/video/CollectedData_mukade.csv` and the frames)")
+                     "`labeled-data/video/CollectedData_mukade.h5` and `.csv`, and the frames)")
     sleap: bool = flag(True, doc="`annotations/labels.slp`: SLEAP labels (sleap-io) of the "
                        "frames")
     sleap_frames: str = choice("auto", ("auto", "embedded", "linked"),

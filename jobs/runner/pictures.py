@@ -249,7 +249,8 @@ def _write_trackers(out: OutputDir, traj: Trajectory, plan: PicturePlan,
     disk allows, else copies (``sizes``: each frame's bytes)."""
     records = [json.loads(out.path(truth_files(f, False)["record"]).read_bytes())
                for f in range(plan.frames)]
-    made = trackers.tracker_files(records, truth_legend(traj), plan.annotations, plan.title)
+    made = trackers.tracker_files(records, truth_legend(traj), plan.annotations, plan.title,
+                                  out.root)
     ours = [name for name in made.files if name.startswith("annotations/")]
     for name in ours:
         out.write_bytes(name, made.files[name])

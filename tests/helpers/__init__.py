@@ -24,6 +24,15 @@ def mukade(*args, env=None, cwd=None, timeout=300) -> subprocess.CompletedProces
                           cwd=cwd, timeout=timeout)
 
 
+def placeless(name: str, data: bytes) -> bytes:
+    """A run's file as two runs in different folders share it: all of it, but a DeepLabCut
+    config's ``project_path`` (the project's own folder, as DeepLabCut keeps it)."""
+    if not name.endswith("dlc/config.yaml"):
+        return data
+    return b"".join(line for line in data.splitlines(True)
+                    if not line.startswith(b"project_path:"))
+
+
 def artist(fig, gid: str):
     """The matplotlib artist of ``fig`` that carries ``gid`` (every figure's parts carry one)."""
     for ax in fig.axes:

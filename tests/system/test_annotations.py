@@ -9,6 +9,7 @@ import json
 
 import numpy as np
 import pytest
+from helpers import placeless
 
 from mukade.jobs.runner.cli import main
 from mukade.render.images import read_image
@@ -264,6 +265,36 @@ def test_deeplabcut_and_sleap_give_back_the_coordinates(annotated):
     assert {e.source.name for e in dlc.skeletons[0].edges} >= {"head", "segment00"}
 
 
+def test_the_deeplabcut_project_trains_as_written(annotated):
+    """The labels' .h5 is what DeepLabCut's training reads (pandas' table with DeepLabCut's
+    four-level header), the CSV's numbers; the config is one that DeepLabCut 3's read_config
+    leaves alone (its engine set, project_path the config's own resolved folder), and its
+    paf_graph is what paf_graph="config" derives from the skeleton."""
+    import pandas as pd
+    import yaml
+    out = annotated / "dlc"
+    labels = out / "labeled-data" / "video"
+    table = pd.read_hdf(labels / "CollectedData_mukade.h5", "df_with_missing")
+    assert table.columns.names == ["scorer", "individuals", "bodyparts", "coords"]
+    assert table.shape == (10, 2 * len(keypoint_names(10)) * 2)
+    assert set(table.columns.get_level_values("individuals")) == {"A", "D"}
+    assert table.index[0] == ("labeled-data", "video", "frame_00000.png")
+    csv = pd.read_csv(labels / "CollectedData_mukade.csv", header=[0, 1, 2, 3],
+                      index_col=[0, 1, 2])
+    assert np.array_equal(table.to_numpy(), csv.to_numpy(), equal_nan=True)
+    assert np.isfinite(table.to_numpy()).mean() > 0.3
+    for image in table.index.get_level_values(2):
+        assert (labels / image).is_file()
+    config_file = out / "config.yaml"
+    config = yaml.safe_load(config_file.read_text())
+    assert config["engine"] == "pytorch"
+    assert config["project_path"] == str(config_file.parent.resolve())
+    parts = config["multianimalbodyparts"]
+    assert config["paf_graph"] == [sorted((parts.index(a), parts.index(b)))
+                                   for a, b in config["skeleton"]]
+    assert len(config["paf_graph"]) == len(parts) - 1               # a tree over every part
+
+
 def test_the_same_run_gives_the_same_bytes(annotated, module_job, tmp_path, llvm_variant):
     again = annotate(module_job(*ANNOTATED), tmp_path / "again", llvm_variant)
     names = [p.relative_to(annotated).as_posix() for folder in
@@ -271,7 +302,10 @@ def test_the_same_run_gives_the_same_bytes(annotated, module_job, tmp_path, llvm
              if p.is_file()]
     assert len(names) > 4 * 10
     for name in names:
-        assert (again / name).read_bytes() == (annotated / name).read_bytes(), name
+        assert placeless(name, (again / name).read_bytes()) == \
+            placeless(name, (annotated / name).read_bytes()), name
+    assert f"project_path: {(again / 'dlc').resolve()}\n" in \
+        (again / "dlc" / "config.yaml").read_text()
 
 
 def test_annotations_need_clean_kept_frames(tiny_job, capsys):
@@ -320,7 +354,8 @@ def test_a_dataset_is_the_same_for_the_same_seed_and_resumes(module_job, tmp_pat
         for p in (first / "clips" / clip).rglob("*"):
             rel = p.relative_to(first)
             if p.is_file() and ".mukade" not in rel.parts and p.name != "manifest.json":
-                assert (second / rel).read_bytes() == p.read_bytes(), rel
+                assert placeless(rel.as_posix(), (second / rel).read_bytes()) == \
+                    placeless(rel.as_posix(), p.read_bytes()), rel
     assert card["totals"]["images"] == 10 and card["totals"]["annotations"] == 5 * models
     assert card["drawn"]["models in a clip"]["count"] == 2
     assert "A dataset of 2 clips" in (first / "dataset.md").read_text()

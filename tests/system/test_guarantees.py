@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import tomli_w
-from helpers import MUKADE, mukade
+from helpers import MUKADE, mukade, placeless
 
 from mukade.jobs.runner.cli import main
 
@@ -116,8 +116,9 @@ def dataset_job(tiny_job, name="ds", clips=2, **extra) -> Path:
 
 
 def products(out: Path) -> dict[str, bytes]:
-    """A dataset's files but the manifests (their times differ between runs)."""
-    return {p: b for p, b in tree(out).items() if not p.endswith("manifest.json")}
+    """A dataset's files but the manifests (their times differ between runs), as runs in
+    different folders share them (:func:`helpers.placeless`)."""
+    return {p: placeless(p, b) for p, b in tree(out).items() if not p.endswith("manifest.json")}
 
 
 @pytest.fixture(scope="module")
