@@ -194,16 +194,17 @@ def dlc_files(records: list[dict], task: str, project: Path, every: int | None =
     table.to_csv(text)
     edges = subset_edges(largest, every, skeleton(largest))
     width, height = records[0]["width"], records[0]["height"]
-    # DeepLabCut 3's own keys for a PyTorch multi-animal project (its read_config adds
-    # ``engine`` and rewrites the file where it is missing); paf_graph is the skeleton as
-    # indices into multianimalbodyparts, what paf_graph="config" derives from it
+    # DeepLabCut 3's own keys for a PyTorch multi-animal project, and only those (its
+    # read_config refuses any other, and rewrites the file where ``engine`` is missing or
+    # ``project_path`` is not the file's folder); its part-affinity graph is the skeleton's,
+    # with paf_graph="config" (docs/annotations.md)
     config = {
         "Task": folder_safe(task), "scorer": SCORER, "date": "", "multianimalproject": True,
         "identity": True, "project_path": str(Path(project).resolve()), "engine": "pytorch",
         "video_sets": {f"../{DLC_VIDEO}.mp4": {"crop": f"0, {width}, 0, {height}"}},
         "individuals": individuals, "uniquebodyparts": [], "multianimalbodyparts": parts,
         "bodyparts": "MULTI!", "skeleton": [[parts[a], parts[b]] for a, b in edges],
-        "paf_graph": [sorted((int(a), int(b))) for a, b in edges], "skeleton_color": "black",
+        "skeleton_color": "black",
         "start": 0, "stop": 1, "numframes2pick": len(records), "pcutoff": 0.6,
         "dotsize": 4, "alphavalue": 0.7, "colormap": "rainbow", "TrainingFraction": [0.95],
         "iteration": 0, "default_net_type": "resnet_50", "default_augmenter": "albumentations",

@@ -265,11 +265,24 @@ def test_deeplabcut_and_sleap_give_back_the_coordinates(annotated):
     assert {e.source.name for e in dlc.skeletons[0].edges} >= {"head", "segment00"}
 
 
+#: the keys of DeepLabCut 3.0.2's project config (its ProjectConfig's fields): its read_config
+#: refuses a file with any other ("Extra inputs are not permitted")
+DLC3_CONFIG_KEYS = {
+    "SuperAnimalConversionTables", "Task", "TrainingFraction", "alphavalue", "batch_size",
+    "bodyparts", "colormap", "config_version", "corner2move2", "croppedtraining", "cropping",
+    "date", "default_augmenter", "default_net_type", "default_track_method",
+    "detector_batch_size", "detector_snapshotindex", "dotsize", "engine", "identity",
+    "individuals", "iteration", "move2corner", "multianimalbodyparts", "multianimalproject",
+    "numframes2pick", "pcutoff", "pose_config_path", "project_path", "resnet", "scorer",
+    "skeleton", "skeleton_color", "snapshotindex", "start", "stop", "uniquebodyparts",
+    "video_sets", "x1", "x2", "y1", "y2"}
+
+
 def test_the_deeplabcut_project_trains_as_written(annotated):
     """The labels' .h5 is what DeepLabCut's training reads (pandas' table with DeepLabCut's
     four-level header), the CSV's numbers; the config is one that DeepLabCut 3's read_config
-    leaves alone (its engine set, project_path the config's own resolved folder), and its
-    paf_graph is what paf_graph="config" derives from the skeleton."""
+    leaves alone (its engine set, project_path the config's own resolved folder, no key it
+    does not know), and paf_graph="config" makes of its skeleton a tree over every part."""
     import pandas as pd
     import yaml
     out = annotated / "dlc"
@@ -289,10 +302,21 @@ def test_the_deeplabcut_project_trains_as_written(annotated):
     config = yaml.safe_load(config_file.read_text())
     assert config["engine"] == "pytorch"
     assert config["project_path"] == str(config_file.parent.resolve())
+    assert set(config) <= DLC3_CONFIG_KEYS
+    # paf_graph="config": DeepLabCut's graph is the skeleton's edges as index pairs, here a
+    # tree over every body part (n - 1 edges that reach them all)
     parts = config["multianimalbodyparts"]
-    assert config["paf_graph"] == [sorted((parts.index(a), parts.index(b)))
-                                   for a, b in config["skeleton"]]
-    assert len(config["paf_graph"]) == len(parts) - 1               # a tree over every part
+    graph = [sorted((parts.index(a), parts.index(b))) for a, b in config["skeleton"]]
+    assert len(graph) == len(parts) - 1
+    reached, frontier = {0}, [0]
+    while frontier:
+        k = frontier.pop()
+        for a, b in graph:
+            for x, y in ((a, b), (b, a)):
+                if x == k and y not in reached:
+                    reached.add(y)
+                    frontier.append(y)
+    assert reached == set(range(len(parts)))
 
 
 def test_the_same_run_gives_the_same_bytes(annotated, module_job, tmp_path, llvm_variant):
