@@ -54,6 +54,8 @@ TRAJECTORY, METRICS, MANIFEST = "trajectory.npz", "metrics.json", "manifest.json
 DISTANCES_CSV, DISTANCES_MD, BIOLOGY = "distances.csv", "distances.md", "biology.md"
 VIDEO, FIGURE, CONTACT_SHEET = "video.mp4", "figure.png", "contact_sheet.png"
 ANIMATION = "animation.glb"
+#: the run's page (:mod:`mukade.report.page`), written last but for the manifest
+PAGE = "index.html"
 #: the part masks of a few frames in colour, to look at (the masks themselves are 16-bit IDs)
 MASK_PREVIEW = "masks/preview.png"
 SWEEP_CSV, SWEEP_JSON = "sweep.csv", "sweep.json"

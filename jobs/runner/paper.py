@@ -22,9 +22,10 @@ from mukade.jobs.engine.executors import RunOptions
 from mukade.jobs.engine.outputs import OutputDir
 from mukade.jobs.format.job import Job, still_frame
 from mukade.jobs.format.loader import load_job, resolve_job_path
-from mukade.names import still_path
+from mukade.names import PAGE, still_path
 from mukade.report import plots
 from mukade.report.figures import hex_colours
+from mukade.report.page import paper_page
 from mukade.report.paper import (
     INDEX_TITLE,
     METHOD_FIGURES,
@@ -178,6 +179,7 @@ def _write_index(out: OutputDir, index: list[dict]) -> None:
     made = {e["file"] for e in index} | {e["also"] for e in index if e["also"]}
     stale = (set(paper_files()) & listed_in_index(out.path("README.md"))) - made
     out.write_text("README.md", index_markdown(index))
+    out.write_text(PAGE, paper_page(out.root, index, INDEX_TITLE.lstrip("# ").strip()))
     for name in sorted(stale):
         out.remove_owned(name)
 

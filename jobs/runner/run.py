@@ -34,6 +34,7 @@ from mukade.names import (
     DISTANCES_MD,
     MANIFEST,
     METRICS,
+    PAGE,
     ROBUSTNESS_CSV,
     ROBUSTNESS_JSON,
     ROBUSTNESS_MD,
@@ -45,7 +46,7 @@ from mukade.names import (
 )
 from mukade.report.biology import biology_markdown
 from mukade.report.tables import distances_csv, distances_markdown
-from mukade.sim.controllers import reads
+from mukade.sim.controllers import CONTROLLERS, reads
 from mukade.sim.simulate import sample_times, simulate
 from mukade.sim.trajectory import Trajectory
 
@@ -115,6 +116,7 @@ def execute(job: Job, out_dir: Path, *, command: list[str] | None = None,
             ledger = FrameLedger(out.root, "")
             ledger.load()
             planned = ROBUSTNESS_FILES if robustness else planned_outputs(job, pictures)
+            planned = [*planned, PAGE]
             out.begin_run(planned, ledger.recorded())
             run = _Run(job, out, _now(), time.perf_counter(), command, list(overrides or []),
                        log, options)
@@ -299,12 +301,23 @@ class _Run:
         return RunResult(out=self.out, trajectory=None, metrics=None, timings=timings,
                          robustness=data)
 
+    def _page(self) -> None:
+        """The run's page, ``index.html``, from the files it lists (the manifest comes
+        next)."""
+        from mukade.report.page import RunFiles, run_page
+        job = self.job
+        files = {e["path"]: e["bytes"] for w in self.out.written
+                 for e in w.get("contents", [w])}
+        self.out.write_text(PAGE, run_page(RunFiles(self.out.root, files),
+                                           job.info.title or job.name, page_subtitle(job)))
+
     def manifest(self, timings: dict, render: dict | None = None,
                  sweep: dict | None = None, robustness: dict | None = None,
                  dataset: dict | None = None) -> None:
         """The last file of a run: what it was and every file it left, once the files of
         earlier runs that this one did not make are gone."""
         self.out.check_alive()
+        self._page()
         self.out.finish_run()
         timings["total_s"] = time.perf_counter() - self.clock
         versions = package_versions(LIBRARIES)
@@ -326,6 +339,16 @@ class _Run:
             "dataset": dataset,
             "outputs": sorted(self.out.written, key=lambda w: w["path"]),
         })
+
+
+def page_subtitle(job: Job) -> str:
+    """A line under a run page's title: the job, its length and its models."""
+    specs = job.model_specs()
+    legs = sorted({CONTROLLERS[s.gait.legs].words for s in specs})
+    what = (f"{len(specs)} model{'s' if len(specs) != 1 else ''}: "
+            f"{', '.join(s.label for s in specs)} ({', '.join(legs)})") if specs else ""
+    return " · ".join(x for x in (f"job {job.name}", f"{job.info.duration:g} s at "
+                                  f"{job.info.fps:g} fps", what) if x)
 
 
 def sweep_summary(summary: dict) -> str:

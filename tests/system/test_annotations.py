@@ -383,6 +383,10 @@ def test_a_dataset_is_the_same_for_the_same_seed_and_resumes(module_job, tmp_pat
     assert card["totals"]["images"] == 10 and card["totals"]["annotations"] == 5 * models
     assert card["drawn"]["models in a clip"]["count"] == 2
     assert "A dataset of 2 clips" in (first / "dataset.md").read_text()
+    page = (first / "index.html").read_text()
+    assert "A dataset of 2 clips" in page
+    for clip in clips:
+        assert f'href="clips/{clip}/index.html"' in page
     # a run again keeps the finished clips; one clip removed is made again
     import shutil
     shutil.rmtree(second / "clips" / "clip_0001")

@@ -88,6 +88,8 @@ def test_a_sweeps_best_folder_keeps_what_the_user_put_in_it(tmp_path, data_dir, 
              "--set", "render.spp=1", "--set", "stills.contact_sheet=0"]
     assert main(["run", str(job), "--out", str(out), "-q", *small]) == 0
     assert (out / "best" / "video.mp4").is_file()
+    assert 'href="best/index.html"' in (out / "index.html").read_text()     # its page links
+    assert 'src="video.mp4"' in (out / "best" / "index.html").read_text()   # the best's page
     plant(out, {"best/notes.txt": b"which mix?", "best/nested/deep.txt": b"deep"})
     capsys.readouterr()
     assert main(["simulate", str(job), "--out", str(out), "-q", *small]) == 0
@@ -96,6 +98,7 @@ def test_a_sweeps_best_folder_keeps_what_the_user_put_in_it(tmp_path, data_dir, 
     assert (out / "best" / "nested" / "deep.txt").read_bytes() == b"deep"
     assert not (out / "best" / "video.mp4").exists()           # the old run's, removed
     assert not (out / "best" / "frames").exists()
+    assert "best/index.html" not in (out / "index.html").read_text()       # none to link
     assert "warning: left" in err and "best" in err and "notes.txt" in err
 
 

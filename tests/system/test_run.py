@@ -28,7 +28,7 @@ def run_dir(module_job, tmp_path_factory):
 
 def test_files_and_manifest(run_dir):
     names = {"trajectory.npz", "metrics.json", "distances.csv", "distances.md", "biology.md",
-             "manifest.json"}
+             "index.html", "manifest.json"}
     assert names <= {p.name for p in run_dir.iterdir()}
     assert not [p for p in run_dir.rglob("*") if TEMP_SUFFIX in p.name]       # no temp files left
     manifest = json.loads((run_dir / "manifest.json").read_text())

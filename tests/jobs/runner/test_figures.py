@@ -132,6 +132,14 @@ def test_mukade_paper_writes_every_figure_and_table(tmp_path, llvm_variant, caps
         assert table.startswith(f"# Table {number.replace('_', '.')}")
         assert f"`table_{number}.md`" in index
     assert "| thesis (m) | 41.175 | 58.888 | 59.152 |" in (folder / "table_4_3.md").read_text()
+    # the page: every figure shown, every table in it, and the runs' own pages linked
+    page = (folder / "index.html").read_text()
+    for number in ("2_2", "3_4", "4_1", "4_4"):
+        assert f'src="figure_{number}.png"' in page
+    assert "<td>41.175</td>" in page
+    for run in ("verification1", "verification2", "verification3"):
+        assert (folder / "runs" / run / "index.html").is_file()
+        assert f'href="runs/{run}/index.html"' in page
 
 
 @pytest.mark.slow
