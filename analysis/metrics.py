@@ -115,20 +115,54 @@ def wave_metrics(traj: Trajectory, m: int) -> dict:
             "leg_wave_direction": direction, "body_leg_offset_rad": offset}
 
 
+#: the mass-specific mechanical energy that running arthropods (and mammals and birds) spend
+#: moving the centre of mass a metre, J kg^-1 m^-1: Full and Tu (1990)'s 0.9 for the
+#: cockroach Blaberus discoidalis, "the same for cockroaches, ghost crabs, mammals and birds"
+COM_WORK_ANIMALS = 0.9
+
+
 def physics_metrics(traj: Trajectory, m: int, distance: float) -> dict[str, float]:
     """What only physics legs have, for model ``m`` that went ``distance`` metres:
     foot_force_max_n, the largest normal force on one foot (N); weight_carried, the feet's
     total normal force against m g, over the whole cycles after the first (1: the ground
     carries the body); both after the first cycle, in which the body settles onto its feet
     (each sample's force is the mean over its frame's physics steps);
-    tracking_error_rms_deg, the legs' joints against their servos' targets, RMS (degrees);
-    cost_of_transport, the servos' positive work over m g distance (NaN where the model did
-    not go forwards) [1]_.
+    tracking_error_rms_deg, the legs' joints against their servos' targets, RMS (degrees).
+
+    Where the work went, over the whole run, each per m g ``distance`` (NaN where the model did
+    not go forwards; the ledger is :class:`mukade.sim.physics.Ledger`):
+
+    - cost_of_transport, the servos' positive work (each servo's own): the specific
+      mechanical cost of transport c_mt of legged robots [1]_. It is not an animal's cost of
+      transport, which is metabolic [2]_, and here it is set mostly by the joints' dampers;
+    - damper_dissipation, what the joints' dampers took;
+    - friction_dissipation, what the ground's sliding friction took at the feet (and at any
+      segment touching the ground);
+    - joint_net_work, the joints' net work on the body, servos and dampers together (on
+      flat ground, over whole cycles, what friction and the contacts took);
+    - energy_ledger_residual, the ledger's error against the servos' positive work (what
+      the integrator adds or loses).
+
+    com_work_j_per_kg_m : the mass-specific mechanical energy spent on the centre of mass per
+    metre, as force-plate studies of running arthropods measure it [3]_: the sum of the
+    positive increments of the centre of mass's kinetic (fore-aft, lateral and vertical) and
+    gravitational energy, sample to sample, per kilogram and metre. Full and Tu measured
+    0.9 J kg^-1 m^-1 (:data:`COM_WORK_ANIMALS`) for a cockroach and found it the same in
+    mammals and birds.
 
     References
     ----------
-    .. [1] V. A. Tucker, "The energetic cost of moving about", Am. Sci. 63(4), 413-419
-       (1975): the cost of transport, energy per weight and distance.
+    .. [1] S. Collins, A. Ruina, R. Tedrake, M. Wisse, "Efficient bipedal robots based on
+       passive-dynamic walkers", Science 307(5712), 1082-1085 (2005),
+       doi:10.1126/science.1107799: c_mt, the actuators' positive mechanical work per weight
+       and distance.
+    .. [2] V. A. Tucker, "The energetic cost of moving about", Am. Sci. 63(4), 413-419
+       (1975): the cost of transport, metabolic energy per weight and distance.
+    .. [3] R. J. Full, M. S. Tu, "Mechanics of six-legged runners", J. Exp. Biol. 148,
+       129-146 (1990), doi:10.1242/jeb.148.1.129; and "Mechanics of a rapid running insect:
+       two-, four- and six-legged locomotion", J. Exp. Biol. 156, 215-231 (1991),
+       doi:10.1242/jeb.156.1.215 (the energy to move the centre of mass a given distance
+       one-hundredth of the metabolic cost).
     """
     n = traj.segments(m)
     period = 2.0 / traj.cycle_speed[m]
@@ -137,14 +171,54 @@ def physics_metrics(traj: Trajectory, m: int, distance: float) -> dict[str, floa
     if not settled[whole].any():            # a run of one cycle or less: all of it
         settled[:] = True
     force = traj.foot_force[m, :, :n]
-    weight = float(traj.mass[m]) * GRAVITY
+    mass = float(traj.mass[m])
+    weight = mass * GRAVITY
     span = np.flatnonzero(settled)[np.flatnonzero(settled) < (whole.stop or len(traj.time))]
     error = traj.joint_angles[m, :, :n] - traj.joint_target[m, :, :n]
-    work = float(traj.positive_work[m])
+
     return {"foot_force_max_n": float(force[settled].max()),
             "weight_carried": float(force[span].sum(axis=(1, 2)).mean()) / weight,
             "tracking_error_rms_deg": math.degrees(math.sqrt(float(np.mean(error ** 2)))),
-            "cost_of_transport": work / (weight * distance) if distance > 0 else math.nan}
+            **energy_metrics(traj, m, weight, distance),
+            "com_work_j_per_kg_m": com_work(traj, m, mass, distance)}
+
+
+def energy_metrics(traj: Trajectory, m: int, weight: float, distance: float
+                   ) -> dict[str, float]:
+    """Model ``m``'s energy ledger per ``weight`` and ``distance`` (:func:`physics_metrics`:
+    cost_of_transport, damper_dissipation, friction_dissipation, joint_net_work) and the
+    ledger's residual against the servos' positive work; NaN for a trajectory of an earlier
+    mukade, which kept the positive work only."""
+    def per(work) -> float:
+        return float(work) / (weight * distance) if distance > 0 else math.nan
+    ledger = {k: float(getattr(traj, k)[m]) if getattr(traj, k) is not None else math.nan
+              for k in ("negative_work", "damper_work", "friction_work", "contact_work",
+                        "limit_work", "energy_change")}
+    positive = float(traj.positive_work[m])
+    spent = positive + sum(v for k, v in ledger.items() if k != "energy_change")
+    return {"cost_of_transport": per(positive),
+            "damper_dissipation": -per(ledger["damper_work"]),
+            "friction_dissipation": -per(ledger["friction_work"]),
+            "joint_net_work": per(positive + ledger["negative_work"] + ledger["damper_work"]),
+            "energy_ledger_residual": ((spent - ledger["energy_change"]) / positive
+                                       if positive > 0 else math.nan)}
+
+
+def com_work(traj: Trajectory, m: int, mass: float, distance: float) -> float:
+    """Model ``m``'s mass-specific mechanical energy on its centre of mass per metre, J kg^-1
+    m^-1 (:func:`physics_metrics`), from ``com_position`` at the samples (NaN without it or
+    where the model did not go forwards): the energy at each interval's middle, its
+    velocity the interval's, and the positive increments summed."""
+    if traj.com_position is None or not distance > 0 or traj.samples < 3:
+        return math.nan
+    com = traj.com_position[m]
+    if not np.isfinite(com).all():
+        return math.nan
+    dt = np.diff(traj.time)
+    velocity = np.diff(com, axis=0) / dt[:, None]
+    height = 0.5 * (com[1:, 2] + com[:-1, 2])
+    energy = 0.5 * np.sum(velocity ** 2, axis=1) + GRAVITY * height      # per kilogram
+    return float(np.clip(np.diff(energy), 0.0, None).sum()) / distance
 
 
 def heading_drift(traj: Trajectory, m: int, track=None) -> float:
@@ -244,8 +318,9 @@ class ModelMetrics:
         :func:`footfall_errors`.
     spacing_ratio_min, spacing_ratio_max : :func:`spacing_range`.
     ik_residual_max_m, ik_residual_mean_m : how far the IK's feet miss their targets.
-    foot_force_max_n, weight_carried, tracking_error_rms_deg, cost_of_transport : physics legs
-        only (NaN for the others): :func:`physics_metrics`.
+    foot_force_max_n, weight_carried, tracking_error_rms_deg, cost_of_transport,
+    damper_dissipation, friction_dissipation, joint_net_work, energy_ledger_residual,
+    com_work_j_per_kg_m : physics legs only (NaN for the others): :func:`physics_metrics`.
 
     References
     ----------
@@ -295,6 +370,11 @@ class ModelMetrics:
     weight_carried: float = math.nan
     tracking_error_rms_deg: float = math.nan
     cost_of_transport: float = math.nan
+    damper_dissipation: float = math.nan
+    friction_dissipation: float = math.nan
+    joint_net_work: float = math.nan
+    energy_ledger_residual: float = math.nan
+    com_work_j_per_kg_m: float = math.nan
 
     def as_dict(self) -> dict[str, Any]:
         """The figures by name, in the order of ``metrics.json``."""

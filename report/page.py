@@ -48,7 +48,10 @@ METRIC_ROWS = (
     ("duty_factor", "duty factor"), ("leg_waves", "leg waves"), ("body_waves", "body waves"),
     ("body_leg_offset_rad", "body wave ahead of the leg wave (rad)"),
     ("lateral_amplitude_m", "lateral amplitude of the head (m)"),
-    ("mean_stance_slip_m", "mean stance slip (m)"), ("cost_of_transport", "cost of transport"),
+    ("mean_stance_slip_m", "mean stance slip (m)"),
+    ("cost_of_transport", "servos' positive work per m g d (c_mt)"),
+    ("friction_dissipation", "sliding friction's work per m g d"),
+    ("com_work_j_per_kg_m", "work on the centre of mass (J/kg/m)"),
     ("paper_distance_m", "the thesis' distance (m)"))
 
 _STYLE = """

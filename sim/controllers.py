@@ -114,7 +114,10 @@ def _fill_physics(out: dict, holds: list, models: Sequence[ModelSpec], members: 
         out["joint_target"][i, :, :w] = m.target
         out["body_target"][i, :, :w] = m.yaw_target
         out["body_orientation"][i, :, :w] = m.orientation
-        out["mass"][i], out["positive_work"][i] = m.mass, m.positive_work
+        out["com_position"][i] = m.com
+        out["mass"][i] = m.mass
+        for name, value in m.ledger.as_arrays().items():
+            out[name][i] = value
 
 
 def _put_rows(out: dict, holds: list, i: int, w: int, m, footholds) -> None:
@@ -174,7 +177,8 @@ CONTROLLERS: dict[str, Controller] = {c.name: c for c in (
     Controller("physics", "physics", "physics legs", ("physics",), _fill_physics,
                arrays={"foot_force": ("M", "F", "N", 2), "joint_target": ("M", "F", "N", 2, 3),
                        "body_target": ("M", "F", "N"), "body_orientation": ("M", "F", "N", 4),
-                       "mass": ("M",), "positive_work": ("M",)},
+                       "com_position": ("M", "F", 3), "mass": ("M",),
+                       **{name: ("M",) for name in physics.LEDGER_ARRAYS}},
                rolls=True, has_mass=True, prescribed=True, course_problem=_steered_stride),
 )}
 

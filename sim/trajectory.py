@@ -25,8 +25,10 @@ MAX_BYTES = 2 << 30
 
 #: arrays a trajectory may lack: ``legs`` (a file of an earlier mukade), those only physics
 #: legs have (a run without any), and the world's (a run on the straight, flat track)
-OPTIONAL = ("legs", "foot_force", "joint_target", "body_target", "body_orientation", "mass",
-            "positive_work", "world", "ground_grid")
+OPTIONAL = ("legs", "foot_force", "joint_target", "body_target", "body_orientation",
+            "com_position", "mass", "positive_work", "negative_work", "damper_work",
+            "friction_work", "contact_work", "limit_work", "energy_change", "world",
+            "ground_grid")
 #: per-model dimensions stored beside the arrays (each an (M,) array of that name)
 DIMENSION_KEYS = ("segments", "segment_spacing", "segment_length", "segment_width", "hip_offset",
                   "leg_reach", "body_height", "coxa_length", "femur_length", "tibia_length")
@@ -57,9 +59,14 @@ class Trajectory:
     body_orientation : (M, F, N, 4) each segment's orientation, a unit quaternion (w, x, y, z)
     of the frame its legs' angles are in, axes (right, forward, up): physics legs' as MuJoCo
     integrates it, IK and FK legs' their heading's level frame (every model's; None in a file
-    of an earlier mukade). mass : (M,) kg; positive_work : (M,) the servos' positive work over
-    the run, J. Those but body_orientation are physics legs' only: NaN for the other models,
-    and None (not in the file) where no model has physics legs.
+    of an earlier mukade). com_position : (M, F, 3) the whole model's centre of mass, m.
+    mass : (M,) kg. The energy ledger of the run, (M,) each, J
+    (:class:`mukade.sim.physics.Ledger`): positive_work and negative_work, the servos'
+    (each servo's own); damper_work, the joints' dampers'; friction_work, the ground's
+    sliding friction's; contact_work, the contacts' normal forces'; limit_work, the joint
+    limits'; energy_change, the kinetic and potential energy at the end less at the start.
+    Those but body_orientation are physics legs' only: NaN for the other models, and None
+    (not in the file) where no model has physics legs.
     world : () str, the course and the ground as JSON (``mukade.sim.world``); ground_grid :
     (rows, cols) a height map's heights, metres. None (not in the file) for a run on the
     straight track over flat ground, the thesis' world.
@@ -87,8 +94,15 @@ class Trajectory:
     joint_target: np.ndarray | None = None
     body_target: np.ndarray | None = None
     body_orientation: np.ndarray | None = None
+    com_position: np.ndarray | None = None
     mass: np.ndarray | None = None
     positive_work: np.ndarray | None = None
+    negative_work: np.ndarray | None = None
+    damper_work: np.ndarray | None = None
+    friction_work: np.ndarray | None = None
+    contact_work: np.ndarray | None = None
+    limit_work: np.ndarray | None = None
+    energy_change: np.ndarray | None = None
     world: np.ndarray | None = None
     ground_grid: np.ndarray | None = None
 
@@ -233,7 +247,10 @@ _LAYOUT = [("time", "f", "F"), ("walk", "fi", "M"), ("undulation", "fi", "M"),
 #: the arrays of physics legs (and every model's orientation), where a trajectory has them
 _PHYSICS_LAYOUT = [("foot_force", "f", "MFN2"), ("joint_target", "f", "MFN23"),
                    ("body_target", "f", "MFN"), ("body_orientation", "f", "MFN4"),
-                   ("mass", "f", "M"), ("positive_work", "f", "M")]
+                   ("com_position", "f", "MF3"), ("mass", "f", "M")] + [
+    (name, "f", "M") for name in ("positive_work", "negative_work", "damper_work",
+                                  "friction_work", "contact_work", "limit_work",
+                                  "energy_change")]
 #: arrays that must be finite within each model's own segments (padding is NaN)
 _FINITE = ("body_position", "body_forward", "phase", "foot_position", "joint_angles")
 

@@ -122,6 +122,46 @@ def test_undulation_moves_the_body_and_the_servos_do_work(walking):
         assert r.positive_work > 0.0
 
 
+@pytest.mark.parametrize("cone", ["pyramidal", "elliptic"])
+def test_the_energy_ledger_closes(walking, cone):
+    """Where the servos' work goes: the dampers, sliding friction, the contacts' normal
+    forces and the joint limits, and the change of kinetic and potential energy, add up to
+    the servos' work within 1 % (measured: 0.05 % or better) for each mix, with either cone;
+    the dampers and friction only take energy, and friction takes some wherever feet slide."""
+    runs = walking if cone == "pyramidal" else {
+        mix: simulate_physics(spec(*mix), sample_times(2.0, FPS),
+                              PhysicsSettings(cone="elliptic")) for mix in walking}
+    for mix, r in runs.items():
+        books = r.ledger
+        assert books.positive > 0 and books.negative <= 0, mix
+        assert books.damper < 0 and books.friction < 0, mix
+        assert abs(books.residual) < 0.01 * books.positive, (mix, books)
+        # on flat ground the joints' net work goes to the ground and the body's energy
+        joints = books.positive + books.negative + books.damper
+        assert joints == pytest.approx(-(books.friction + books.contact + books.limits)
+                                       + books.change, rel=0.02, abs=0.01 * books.positive)
+
+
+def test_the_contacts_are_split_the_same_row_by_row(walking):
+    """The ledger's contact split on its fast path (every contact's rows alike) and contact
+    by contact (any model) give the same friction and normal work."""
+    from mukade.sim import physics
+    fast = walking[(0.33, 0.66)].ledger
+    slow_books = physics._Books.__init__
+
+    def contact_by_contact(self, mujoco, model):
+        slow_books(self, mujoco, model)
+        self.width = None
+    physics._Books.__init__ = contact_by_contact
+    try:
+        slow = simulate_physics(spec(0.33, 0.66), sample_times(4.0, FPS)).ledger
+    finally:
+        physics._Books.__init__ = slow_books
+    for name in ("positive", "damper", "friction", "contact", "limits", "change"):
+        assert getattr(slow, name) == pytest.approx(getattr(fast, name), rel=1e-9,
+                                                    abs=1e-6), name
+
+
 def test_physics_legs_fill_the_same_trajectory_as_the_others(tmp_path):
     """A job may mix the controllers: physics rows are a trajectory like any other (it saves
     and loads, and says which legs each model has), and every metric is measured on them."""
@@ -163,8 +203,9 @@ def test_a_trajectory_of_an_earlier_mukade_has_no_legs_and_still_reads(tmp_path)
 def test_the_physics_metrics_of_a_run():
     """metrics.json's physics figures: at the video's 30 frames a second the feet's frame
     means carry the weight within 5 % over the settled cycles, the servos track within 2
-    degrees, the cost of transport is the servos' positive work per weight and metre; other
-    legs have none of them."""
+    degrees; the cost of transport is the servos' positive work per weight and metre, and
+    the dampers', friction's and the joints' net work are the ledger's per weight and metre;
+    other legs have none of them."""
     from mukade.analysis.metrics import run_metrics
     from mukade.sim.simulate import simulate
     specs = [ModelSpec("P", 0.0, 1.0, gait=GaitSettings(legs="physics")),
@@ -174,9 +215,26 @@ def test_the_physics_metrics_of_a_run():
     assert p.weight_carried == pytest.approx(1.0, abs=0.05)
     assert p.tracking_error_rms_deg < 2.0
     weight = float(traj.mass[0]) * 9.80665
-    assert p.cost_of_transport == pytest.approx(float(traj.positive_work[0]) / (
-        weight * p.distance_m))
+    per = weight * p.distance_m
+    assert p.cost_of_transport == pytest.approx(float(traj.positive_work[0]) / per)
+    assert p.damper_dissipation == pytest.approx(-float(traj.damper_work[0]) / per)
+    assert p.friction_dissipation == pytest.approx(-float(traj.friction_work[0]) / per)
+    assert p.joint_net_work == pytest.approx(float(
+        traj.positive_work[0] + traj.negative_work[0] + traj.damper_work[0]) / per)
+    # the dampers take most of the servos' work; what the ground takes is the joints' net
+    assert p.damper_dissipation > 0.8 * p.cost_of_transport
+    assert 0 < p.friction_dissipation < p.joint_net_work * 1.05
+    assert abs(p.energy_ledger_residual) < 0.01
+    # the centre of mass's energy per kg and metre: the sum of its positive increments,
+    # recomputed here from the samples
+    com = traj.com_position[0]
+    v = np.diff(com, axis=0) * FPS
+    e = 0.5 * (v ** 2).sum(axis=1) + 9.80665 * 0.5 * (com[1:, 2] + com[:-1, 2])
+    assert p.com_work_j_per_kg_m == pytest.approx(np.clip(np.diff(e), 0, None).sum()
+                                                  / p.distance_m)
+    assert 0.01 < p.com_work_j_per_kg_m < 100
     assert weight / 21 < p.foot_force_max_n < 10 * weight
-    assert all(math.isnan(getattr(f, k)) for k in ("foot_force_max_n", "weight_carried",
-                                                    "tracking_error_rms_deg",
-                                                    "cost_of_transport"))
+    assert all(math.isnan(getattr(f, k)) for k in (
+        "foot_force_max_n", "weight_carried", "tracking_error_rms_deg", "cost_of_transport",
+        "damper_dissipation", "friction_dissipation", "joint_net_work",
+        "energy_ledger_residual", "com_work_j_per_kg_m"))
