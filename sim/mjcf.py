@@ -14,6 +14,7 @@ from .follow import ArcTable
 from .gait import LEFT, RIGHT
 from .lead import LeadPath
 from .model import ModelSpec, PhysicsSettings
+from .similarity import ARMATURE, CONTACT_TIME, CONTACT_WIDTH, ROLLING, TORSION, Scales
 
 #: the sides as the model names them
 SIDE_NAMES = ("left", "right")
@@ -116,15 +117,15 @@ class Field:
                 f'size="{_f(self.half[0])} {_f(self.half[1])} {_f(self.span)} 0.1"\n'
                 f'            elevation="{values}"/>\n  </asset>')
 
-    def geom(self, mu: str) -> str:
+    def geom(self, friction: str) -> str:
         """The heightfield's geom, and a plane 2 cm under its lowest point beyond it (a body
         that walks off the field lands there rather than falling for ever)."""
         return (f'<geom name="ground" type="hfield" hfield="terrain" '
                 f'pos="{_f(self.centre[0])} {_f(self.centre[1])} {_f(self.low)}" contype="1" '
-                f'conaffinity="2" friction="{mu} 0.005 0.0001" condim="3"/>\n'
+                f'conaffinity="2" friction="{friction}" condim="3"/>\n'
                 f'    <geom name="beyond" type="plane" size="0 0 1" '
                 f'pos="0 0 {_f(self.low - 0.02)}" contype="1" conaffinity="2" '
-                f'friction="{mu} 0.005 0.0001" condim="3"/>')
+                f'friction="{friction}" condim="3"/>')
 
 
 #: the heightfield's cell, metres: at least, at most
@@ -151,21 +152,26 @@ def start_pose(spec: ModelSpec, g: Geometry) -> tuple[float, np.ndarray]:
     return float(z[0]), np.diff(np.concatenate([[0.0], drop]))
 
 
-def model_xml(spec: ModelSpec, settings: PhysicsSettings, field: Field | None = None) -> str:
+def model_xml(spec: ModelSpec, settings: PhysicsSettings, field: Field | None = None,
+              units: Scales | None = None) -> str:
     """The MJCF of one model standing at its lane's start, head first along +y, on flat
-    ground or over a heightfield (``field``)."""
+    ground or over a heightfield (``field``). ``settings`` are in SI units (as
+    :func:`mukade.sim.similarity.effective` gives them); ``units``: the model's against
+    the thesis' body's, by which MuJoCo's own settings scale (None or all 1: MuJoCo's
+    defaults, unwritten)."""
     s = settings
-    mu = _f(s.friction)
+    units = None if units is None or units.unit else units
+    mu = _friction(s.friction, units)
     touch = "\n    ".join(f'<touch site="s{i:02d}_{side}_tip"/>' for i in range(spec.dims.segments)
                           for side in SIDE_NAMES)
     ground = (field.geom(mu) if field is not None else
               f'<geom name="ground" type="plane" size="0 0 1" contype="1" conaffinity="2"\n'
-              f'          friction="{mu} 0.005 0.0001" condim="3"/>')
+              f'          friction="{mu}" condim="3"/>')
     return f"""<mujoco model="{spec.label}">
   <compiler angle="degree" autolimits="true"/>{field.asset() if field is not None else ""}
   <option timestep="{_f(s.timestep)}" gravity="0 0 {_f(-s.gravity)}" integrator="implicitfast"
           cone="{s.cone}"/>
-  {_defaults_xml(s, mu)}
+  {_defaults_xml(s, mu, units)}
   <worldbody>
     {ground}{_bodies_xml(spec, s)}
   </worldbody>
@@ -179,30 +185,44 @@ def model_xml(spec: ModelSpec, settings: PhysicsSettings, field: Field | None = 
 """
 
 
-def _defaults_xml(s: PhysicsSettings, mu: str) -> str:
-    """The MJCF's defaults: the geoms' density and contacts, the joints' damping and gains."""
+def _friction(mu: float, units: Scales | None) -> str:
+    """A geom's friction: sliding ``mu``, torsional and rolling (lengths, scaled)."""
+    if units is None:
+        return f"{_f(mu)} {_f(TORSION)} {_f(ROLLING)}"
+    return f"{_f(mu)} {_f(TORSION * units.length)} {_f(ROLLING * units.length)}"
+
+
+def _defaults_xml(s: PhysicsSettings, mu: str, units: Scales | None = None) -> str:
+    """The MJCF's defaults: the geoms' density and contacts, the joints' damping and gains;
+    with ``units``, the armature, the contacts' softness and the joint limits' scaled."""
+    arm = _f(ARMATURE) if units is None else _f(ARMATURE * units.inertia)
+    soft = limit = ""
+    if units is not None:
+        soft = (f' solref="{_f(CONTACT_TIME * units.time)} 1" '
+                f'solimp="0.9 0.95 {_f(CONTACT_WIDTH * units.length)} 0.5 2"')
+        limit = f'\n    <joint solreflimit="{_f(CONTACT_TIME * units.time)} 1"/>'
     return f"""<default>
-    <geom density="{_f(s.density)}" contype="0" conaffinity="0"/>
+    <geom density="{_f(s.density)}" contype="0" conaffinity="0"{soft}/>{limit}
     <default class="segment"><geom type="capsule" contype="2" conaffinity="1"/></default>
     <default class="bone"><geom type="capsule"/></default>
     <default class="foot">
-      <geom contype="2" conaffinity="1" friction="{mu} 0.005 0.0001" condim="3"/>
+      <geom contype="2" conaffinity="1" friction="{mu}" condim="3"/>
     </default>
     <default class="leg">
-      <joint type="hinge" damping="{_f(s.leg_damping)}" armature="0.01"/>
+      <joint type="hinge" damping="{_f(s.leg_damping)}" armature="{arm}"/>
       <position kp="{_f(s.leg_gain)}"/>
     </default>
     <default class="body_driven">
-      <joint type="hinge" damping="{_f(s.body_damping)}" armature="0.01"/>
+      <joint type="hinge" damping="{_f(s.body_damping)}" armature="{arm}"/>
       <position kp="{_f(s.body_gain)}"/>
     </default>
     <default class="body_pitch">
       <joint type="hinge" stiffness="{_f(s.body_stiffness)}" damping="{_f(s.body_damping)}"
-             armature="0.01" range="-45 45"/>
+             armature="{arm}" range="-45 45"/>
     </default>
     <default class="body_passive">
       <joint type="hinge" stiffness="{_f(s.body_stiffness)}" damping="{_f(s.body_damping)}"
-             armature="0.01"/>
+             armature="{arm}"/>
     </default>
   </default>"""
 

@@ -73,6 +73,8 @@ class Dimensions:
 BODIES = ("driven", "passive")
 #: MuJoCo's friction cones: the default pyramid, or the exact (elliptic) Coulomb cone
 CONES = ("pyramidal", "elliptic")
+#: how ``physics.scaling`` reads the gains, damping, stiffness and step (mukade.sim.similarity)
+SCALINGS = ("absolute", "similar")
 #: the highest friction a pyramidal cone is run at: measured stable to 3 (the feet carry the
 #: weight within 1.3 %); at 5 they carry half of it and the body drops on the ground, at 10
 #: 3.5 % and it bounces (docs/method.md). The elliptic cone carries it at 10.
@@ -203,6 +205,13 @@ class PhysicsSettings:
     cone: str = setting(
         "pyramidal", "", "`physics` legs: MuJoCo's friction cone, `pyramidal` (its default; "
         "friction at most 3) or `elliptic` (the exact Coulomb cone; slower)")
+    scaling: str = setting(
+        "absolute", "", "`physics` legs: how the gains, damping, stiffness and timestep are "
+        "read: `absolute`, in SI units as given; `similar`, as the thesis' body's (leg reach "
+        "1 m, density 1000 kg/m^3, gravity 9.81 m/s^2), scaled to this body by dynamic "
+        "similarity (torque as m g l, time as sqrt(l / g); with MuJoCo's armature and contact "
+        "softness), so that a body of another size walked at the same Froude number moves "
+        "alike (docs/physics.md)")
 
 
 @dataclass(frozen=True)

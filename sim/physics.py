@@ -29,7 +29,7 @@ simulated instant.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -40,6 +40,7 @@ from .gait import LEFT, RIGHT, body_phase_value, strides
 from .mjcf import SIDE_NAMES, Field, Geometry, model_xml, start_pose, viewable
 from .model import BODIES, ModelSpec, PhysicsSettings
 from .posture import posture
+from .similarity import effective, scales
 from .steer import CHUNK, BodySteering
 
 __all__ = ["BODIES", "LEDGER_ARRAYS", "Ledger", "PhysicsSettings", "simulate_physics",
@@ -52,7 +53,8 @@ def run_xml(spec: ModelSpec, duration: float,
     linear ``colour``, and a keyframe ``start``: the pose the run starts in and the servos'
     commands that hold it (the viewer's "Load key", or ``mj_resetDataKeyframe``)."""
     field = None if spec.world.ground.flat else Field.of(spec, duration)
-    return viewable(model_xml(spec, spec.physics, field), colour, *start_key(spec))
+    return viewable(model_xml(spec, effective(spec), field, scales(spec)), colour,
+                    *start_key(spec))
 
 
 def start_key(spec: ModelSpec) -> tuple[np.ndarray, np.ndarray]:
@@ -200,11 +202,13 @@ class _Run:
 
     def __init__(self, spec: ModelSpec, settings: PhysicsSettings, times: np.ndarray):
         self.mujoco = mujoco = _mujoco()
+        units = scales(replace(spec, physics=settings))
+        settings = effective(spec, settings)           # in SI units, scaled where similar
         self.spec, self.settings = spec, settings
         frame = float(times[1] - times[0]) if len(times) > 1 else settings.timestep
         substeps = max(1, math.ceil(frame / settings.timestep - 1e-9))
         field = None if spec.world.ground.flat else Field.of(spec, float(times[-1]))
-        self.xml = model_xml(spec, settings, field)      # run_xml's, less its looks and key
+        self.xml = model_xml(spec, settings, field, units)   # run_xml's, less looks and key
         self.model = model = mujoco.MjModel.from_xml_string(self.xml)
         model.opt.timestep = frame / substeps
         self.data = data = mujoco.MjData(model)

@@ -37,6 +37,7 @@ import numpy as np
 from .mjcf import model_xml
 from .model import MIN_FRICTION, ModelSpec
 from .physics import _mujoco
+from .similarity import effective, scales
 
 #: the stable region of omega dt: its value undamped, its growth with the damping ratio, and
 #: its ceiling (see the module's text)
@@ -91,7 +92,7 @@ class Finding:
 def step_of(spec: ModelSpec, frame: float) -> float:
     """The physics step a model runs at: the largest whole fraction of a frame within
     ``physics.timestep`` (:func:`mukade.sim.physics.simulate_physics`)."""
-    step = spec.physics.timestep
+    step = effective(spec).timestep
     return frame / max(1, math.ceil(frame / step - 1e-9))
 
 
@@ -100,7 +101,8 @@ def _compiled(spec: ModelSpec) -> tuple[dict[str, float], float]:
     """The lightest joint inertia (``dof_M0``) of each joint family of the model ('legs',
     'yaw' and 'pitch', those it has) and its mass, from its compiled MuJoCo model."""
     mujoco = _mujoco()
-    model = mujoco.MjModel.from_xml_string(model_xml(spec, spec.physics))
+    model = mujoco.MjModel.from_xml_string(model_xml(spec, effective(spec), None,
+                                                     scales(spec)))
     found: dict[str, list[float]] = {}
     for j in range(model.njnt):
         name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) or ""
@@ -114,7 +116,7 @@ def _compiled(spec: ModelSpec) -> tuple[dict[str, float], float]:
 
 def families(spec: ModelSpec) -> list[Family]:
     """The joint families of a physics model, with their settings."""
-    p, inertia = spec.physics, _compiled(_keyed(spec))[0]
+    p, inertia = effective(spec), _compiled(_keyed(spec))[0]
     out = [Family("the legs' servos", "leg_gain", p.leg_gain, "leg_damping", p.leg_damping,
                   inertia["legs"])]
     if "yaw" in inertia:
@@ -145,7 +147,7 @@ def _keyed(spec: ModelSpec) -> ModelSpec:
 def findings(spec: ModelSpec, frame: float) -> list[Finding]:
     """Every bound of a physics model at the step it runs for frames of ``frame`` seconds,
     nearest (or most broken) first."""
-    dt, p = step_of(spec, frame), spec.physics
+    dt, p = step_of(spec, frame), effective(spec)
     out = []
     for fam in families(spec):
         wdt, allowed = fam.omega_dt(dt), fam.allowed()
@@ -192,7 +194,25 @@ def findings(spec: ModelSpec, frame: float) -> list[Finding]:
     out.append(Finding(MIN_FRICTION / p.friction, "physics.friction",
                        f"{p.friction:g}; expected at least {MIN_FRICTION:g} (the slipperiest "
                        "real surfaces have 0.01 to 0.05)"))
-    return sorted(out, key=lambda f: -f.ratio)
+    return sorted(_in_units(spec, out), key=lambda f: -f.ratio)
+
+
+def _in_units(spec: ModelSpec, found: list[Finding]) -> list[Finding]:
+    """``found`` with what its values mean for the body's size: scaled (``scaling =
+    "similar"``: the job's values are the thesis' body's, the findings' SI), or SI values on
+    a body of another size than the thesis' (then scaling them is the first remedy)."""
+    u = scales(spec)
+    if not u.unit:
+        said = (f' (in SI units: physics.scaling = "similar" multiplies the job\'s gains and '
+                f"stiffness by {u.torque:.4g}, its damping by {u.damping:.4g} and its "
+                f"timestep by {u.time:.4g} for this body)")
+    elif not scales(replace(spec, physics=replace(spec.physics, scaling="similar"))).unit:
+        said = ('; or physics.scaling = "similar", which scales the thesis\' body\'s settings '
+                f"to this body (leg reach {spec.dims.leg_reach:g} m)")
+    else:
+        return found
+    return [replace(f, words=f.words + said) if f.key != "physics.friction" else f
+            for f in found]
 
 
 def _mass(spec: ModelSpec) -> float:

@@ -24,6 +24,7 @@ from mukade.sim.model import (
     FRICTIONS,
     MATCH_IK,
     MIN_FRICTION,
+    SCALINGS,
     WAVE_DIRECTIONS,
     Dimensions,
     FKSettings,
@@ -191,6 +192,7 @@ class Physics:
     body_stiffness: float = num(**_sim(PhysicsSettings, "body_stiffness"), lo=0, hi=1e10)
     body_damping: float = num(**_sim(PhysicsSettings, "body_damping"), lo=0, hi=1e9)
     cone: str = choice(**_sim(PhysicsSettings, "cone", unit=None), options=CONES)
+    scaling: str = choice(**_sim(PhysicsSettings, "scaling", unit=None), options=SCALINGS)
 
     def settings(self) -> PhysicsSettings:
         return PhysicsSettings(**asdict(self))
