@@ -139,16 +139,13 @@ def physics_metrics(traj: Trajectory, m: int, distance: float) -> dict[str, floa
     - friction_dissipation, what the ground's sliding friction took at the feet (and at any
       segment touching the ground);
     - joint_net_work, the joints' net work on the body, servos and dampers together (on
-      flat ground, over whole cycles, what friction and the contacts took);
-    - energy_ledger_residual, the ledger's error against the servos' positive work (what
-      the integrator adds or loses).
+      flat ground, what friction and the contacts took); energy_ledger_residual, the
+      ledger's error against the servos' positive work (the integrator's).
 
-    com_work_j_per_kg_m : the mass-specific mechanical energy spent on the centre of mass per
-    metre, as force-plate studies of running arthropods measure it [3]_: the sum of the
-    positive increments of the centre of mass's kinetic (fore-aft, lateral and vertical) and
-    gravitational energy, sample to sample, per kilogram and metre. Full and Tu measured
-    0.9 J kg^-1 m^-1 (:data:`COM_WORK_ANIMALS`) for a cockroach and found it the same in
-    mammals and birds.
+    com_work_j_per_kg_m : the mass-specific energy spent on the centre of mass per metre, as
+    force-plate studies of running arthropods measure it [3]_ (:func:`com_work`); Full and
+    Tu measured 0.9 J kg^-1 m^-1 (:data:`COM_WORK_ANIMALS`) for a cockroach, the same as in
+    mammals and birds. And the servos' effort (:func:`effort_metrics`).
 
     References
     ----------
@@ -180,7 +177,24 @@ def physics_metrics(traj: Trajectory, m: int, distance: float) -> dict[str, floa
             "weight_carried": float(force[span].sum(axis=(1, 2)).mean()) / weight,
             "tracking_error_rms_deg": math.degrees(math.sqrt(float(np.mean(error ** 2)))),
             **energy_metrics(traj, m, weight, distance),
-            "com_work_j_per_kg_m": com_work(traj, m, mass, distance)}
+            "com_work_j_per_kg_m": com_work(traj, m, mass, distance),
+            **effort_metrics(traj, m)}
+
+
+def effort_metrics(traj: Trajectory, m: int) -> dict[str, float]:
+    """How hard model ``m``'s servos pushed (:class:`mukade.sim.physics.Effort`):
+    leg_saturation, body_saturation, the fraction of servo-steps at the torque limit (NaN:
+    no limit); leg_torque_peak_nm, the largest torque of a leg servo; body_torque_rms_nm and
+    body_torque_peak_nm, of the body's yaw servos (NaN: none). NaN for a trajectory of an
+    earlier mukade, which did not keep them."""
+    def value(name: str) -> float:
+        a = getattr(traj, name)
+        return float(a[m]) if a is not None else math.nan
+    return {"leg_saturation": value("leg_saturation"),
+            "body_saturation": value("body_saturation"),
+            "leg_torque_peak_nm": value("leg_torque_peak"),
+            "body_torque_rms_nm": value("body_torque_rms"),
+            "body_torque_peak_nm": value("body_torque_peak")}
 
 
 def energy_metrics(traj: Trajectory, m: int, weight: float, distance: float
@@ -207,8 +221,9 @@ def energy_metrics(traj: Trajectory, m: int, weight: float, distance: float
 def com_work(traj: Trajectory, m: int, mass: float, distance: float) -> float:
     """Model ``m``'s mass-specific mechanical energy on its centre of mass per metre, J kg^-1
     m^-1 (:func:`physics_metrics`), from ``com_position`` at the samples (NaN without it or
-    where the model did not go forwards): the energy at each interval's middle, its
-    velocity the interval's, and the positive increments summed."""
+    where the model did not go forwards): the positive increments, sample to sample, of
+    its kinetic (fore-aft, lateral and vertical) and gravitational energy per kilogram, the
+    energy at each interval's middle and the velocity the interval's."""
     if traj.com_position is None or not distance > 0 or traj.samples < 3:
         return math.nan
     com = traj.com_position[m]
@@ -320,7 +335,9 @@ class ModelMetrics:
     ik_residual_max_m, ik_residual_mean_m : how far the IK's feet miss their targets.
     foot_force_max_n, weight_carried, tracking_error_rms_deg, cost_of_transport,
     damper_dissipation, friction_dissipation, joint_net_work, energy_ledger_residual,
-    com_work_j_per_kg_m : physics legs only (NaN for the others): :func:`physics_metrics`.
+    com_work_j_per_kg_m, leg_saturation, body_saturation, leg_torque_peak_nm,
+    body_torque_rms_nm, body_torque_peak_nm : physics legs only (NaN for the others):
+    :func:`physics_metrics`.
 
     References
     ----------
@@ -375,6 +392,11 @@ class ModelMetrics:
     joint_net_work: float = math.nan
     energy_ledger_residual: float = math.nan
     com_work_j_per_kg_m: float = math.nan
+    leg_saturation: float = math.nan
+    body_saturation: float = math.nan
+    leg_torque_peak_nm: float = math.nan
+    body_torque_rms_nm: float = math.nan
+    body_torque_peak_nm: float = math.nan
 
     def as_dict(self) -> dict[str, Any]:
         """The figures by name, in the order of ``metrics.json``."""

@@ -118,6 +118,8 @@ def _fill_physics(out: dict, holds: list, models: Sequence[ModelSpec], members: 
         out["mass"][i] = m.mass
         for name, value in m.ledger.as_arrays().items():
             out[name][i] = value
+        for name in physics.EFFORT_ARRAYS:
+            out[name][i] = getattr(m.effort, name)
 
 
 def _put_rows(out: dict, holds: list, i: int, w: int, m, footholds) -> None:
@@ -178,7 +180,8 @@ CONTROLLERS: dict[str, Controller] = {c.name: c for c in (
                arrays={"foot_force": ("M", "F", "N", 2), "joint_target": ("M", "F", "N", 2, 3),
                        "body_target": ("M", "F", "N"), "body_orientation": ("M", "F", "N", 4),
                        "com_position": ("M", "F", 3), "mass": ("M",),
-                       **{name: ("M",) for name in physics.LEDGER_ARRAYS}},
+                       **{name: ("M",) for name in (*physics.LEDGER_ARRAYS,
+                                                    *physics.EFFORT_ARRAYS)}},
                rolls=True, has_mass=True, prescribed=True, course_problem=_steered_stride),
 )}
 

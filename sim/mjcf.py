@@ -192,6 +192,11 @@ def _friction(mu: float, units: Scales | None) -> str:
     return f"{_f(mu)} {_f(TORSION * units.length)} {_f(ROLLING * units.length)}"
 
 
+def _limit(torque: float) -> str:
+    """A servo's force range, N m (0: none)."""
+    return f' forcerange="{_f(-torque)} {_f(torque)}"' if torque > 0 else ""
+
+
 def _defaults_xml(s: PhysicsSettings, mu: str, units: Scales | None = None) -> str:
     """The MJCF's defaults: the geoms' density and contacts, the joints' damping and gains;
     with ``units``, the armature, the contacts' softness and the joint limits' scaled."""
@@ -210,11 +215,11 @@ def _defaults_xml(s: PhysicsSettings, mu: str, units: Scales | None = None) -> s
     </default>
     <default class="leg">
       <joint type="hinge" damping="{_f(s.leg_damping)}" armature="{arm}"/>
-      <position kp="{_f(s.leg_gain)}"/>
+      <position kp="{_f(s.leg_gain)}"{_limit(s.leg_torque)}/>
     </default>
     <default class="body_driven">
       <joint type="hinge" damping="{_f(s.body_damping)}" armature="{arm}"/>
-      <position kp="{_f(s.body_gain)}"/>
+      <position kp="{_f(s.body_gain)}"{_limit(s.body_torque)}/>
     </default>
     <default class="body_pitch">
       <joint type="hinge" stiffness="{_f(s.body_stiffness)}" damping="{_f(s.body_damping)}"

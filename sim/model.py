@@ -193,11 +193,18 @@ class PhysicsSettings:
     leg_damping: float = setting(
         500.0, "N m s/rad", "`physics` legs: each leg joint's damping (the servo's command "
         "leads its target by damping / gain times its rate)")
+    leg_torque: float = setting(
+        0.0, "N m", "`physics` legs: the most torque each leg servo exerts (its actuator's "
+        "force range; 0: no limit)")
     body: str = setting(
         "driven", "", "`physics` legs: `driven`, servos drive the yaw joints between segments "
         "to eq. 3.5's heading differences; `passive`, a spring and a damper hold them straight")
     body_gain: float = setting(
         5.0e6, "N m/rad", "`physics` legs, `driven` body: the yaw joints' servo gain")
+    body_torque: float = setting(
+        0.0, "N m", "`physics` legs, `driven` body: the most torque each yaw servo exerts (0: no "
+        "limit, the body's shape prescribed whatever it takes; the ground's friction can hold "
+        "about mu m g L / 4 against it, docs/physics.md)")
     body_stiffness: float = setting(
         2.0e4, "N m/rad", "`physics` legs, `passive` body: the yaw joints' spring")
     body_damping: float = setting(

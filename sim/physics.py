@@ -35,6 +35,7 @@ import numpy as np
 
 from mukade.errors import MukadeError
 
+from .energetics import EFFORT_ARRAYS, LEDGER_ARRAYS, Books, Effort, EffortMeter, Ledger
 from .fk import duty_legs, prescribed_legs, segment_lag
 from .gait import LEFT, RIGHT, body_phase_value, strides
 from .mjcf import SIDE_NAMES, Field, Geometry, model_xml, start_pose, viewable
@@ -43,8 +44,8 @@ from .posture import posture
 from .similarity import effective, scales
 from .steer import CHUNK, BodySteering
 
-__all__ = ["BODIES", "LEDGER_ARRAYS", "Ledger", "PhysicsSettings", "simulate_physics",
-           "targets"]
+__all__ = ["BODIES", "EFFORT_ARRAYS", "LEDGER_ARRAYS", "Effort", "Ledger", "PhysicsSettings",
+           "simulate_physics", "targets"]
 def run_xml(spec: ModelSpec, duration: float,
             colour: tuple[float, float, float] = (0.85, 0.45, 0.15)) -> str:
     """The MJCF that :func:`simulate_physics` runs for a model walking ``duration`` seconds
@@ -114,8 +115,8 @@ class PhysicsModel:
     to the one in front, eq. 3.5's heading difference; NaN for the head), each segment's
     orientation as MuJoCo integrates it (F, N, 4: a unit quaternion w, x, y, z of the
     segment's axes, right, forward and up, in the world), the whole model's centre of mass
-    (F, 3), the model's mass (kg), the energy ledger of the run (:class:`Ledger`, J) and the
-    MJCF it ran."""
+    (F, 3), the model's mass (kg), the energy ledger of the run (:class:`Ledger`, J), its
+    servos' :class:`Effort` and the MJCF it ran."""
 
     body: np.ndarray
     forward: np.ndarray
@@ -131,43 +132,13 @@ class PhysicsModel:
     com: np.ndarray
     mass: float
     ledger: Ledger
+    effort: Effort
     xml: str
     lag: float
 
     @property
     def positive_work(self) -> float:
         return self.ledger.positive
-
-
-@dataclass
-class Ledger:
-    """Where the servos' work went over a run, joules, each term the work of one kind of
-    force on the model, summed over the physics steps: the servos' positive and negative
-    work (each servo its own, so that one servo's push is not netted against another's
-    brake), the joints' dampers', the ground's sliding friction at the contacts (in each
-    contact's tangent plane), the contacts' normal forces (the soft contact's give), the
-    joint limits', and ``change``, the model's kinetic plus potential energy (gravity and
-    the passive body's springs) at the end less at the start. Their sum less ``change`` is
-    the integrator's own error, :attr:`residual` (a step's work is its force, held over the
-    step, times the step's mean velocity, which makes the ledger close to MuJoCo's
-    semi-implicit step within 0.1 %, measured)."""
-
-    positive: float = 0.0
-    negative: float = 0.0
-    damper: float = 0.0
-    friction: float = 0.0
-    contact: float = 0.0
-    limits: float = 0.0
-    change: float = 0.0
-
-    def as_arrays(self) -> dict[str, float]:
-        """The ledger as the trajectory keeps it (:data:`LEDGER_ARRAYS`)."""
-        return {name: getattr(self, field) for name, field in LEDGER_ARRAYS.items()}
-
-    @property
-    def residual(self) -> float:
-        return (self.positive + self.negative + self.damper + self.friction + self.contact
-                + self.limits - self.change)
 
 
 def simulate_physics(spec: ModelSpec, times: np.ndarray,
@@ -178,7 +149,7 @@ def simulate_physics(spec: ModelSpec, times: np.ndarray,
     settings = spec.physics if settings is None else settings
     times = np.asarray(times, dtype=np.float64)
     run = _Run(spec, settings, times)
-    out, ledger = run.steps(times)
+    out, ledger, effort = run.steps(times)
     n, model = spec.dims.segments, run.model
     F = len(times)
     if F > 1:                      # the start ends no frame: it takes the first frame's mean
@@ -192,7 +163,7 @@ def simulate_physics(spec: ModelSpec, times: np.ndarray,
         feet=out["feet"], angles=out["angles"], normal_force=out["normal"], target=target,
         tracking_error=out["angles"] - target, yaw_target=out["yaw"],
         orientation=out["orientation"], com=out["com"],
-        mass=float(np.sum(model.body_mass)), ledger=ledger, xml=run.xml,
+        mass=float(np.sum(model.body_mass)), ledger=ledger, effort=effort, xml=run.xml,
         lag=segment_lag(spec))
 
 
@@ -223,11 +194,11 @@ class _Run:
                 data.qpos[ids["pitch_q"]] = start_pose(spec, Geometry.of(spec))[1]
         mujoco.mj_forward(model, data)
 
-    def steps(self, times: np.ndarray) -> tuple[dict[str, np.ndarray], Ledger]:
-        """Step to the end, sampling at ``times``: the sampled arrays, and the run's energy
-        :class:`Ledger`. A foot's normal force (its touch sensor) is averaged over the steps
-        since the last sample: a touch-down's jolt lasts a step or two, which a sample at one
-        instant would miss or catch at random."""
+    def steps(self, times: np.ndarray) -> tuple[dict[str, np.ndarray], Ledger, Effort]:
+        """Step to the end, sampling at ``times``: the sampled arrays, the run's energy
+        :class:`Ledger` and its servos' :class:`Effort`. A foot's normal force (its touch
+        sensor) is averaged over the steps since the last sample: a touch-down's jolt lasts a
+        step or two, which a sample at one instant would miss or catch at random."""
         mujoco, model, data, ids, commands = (self.mujoco, self.model, self.data, self.ids,
                                               self.commands)
         n, F, steps = self.spec.dims.segments, len(times), self.n_steps
@@ -237,7 +208,8 @@ class _Run:
                "yaw": np.full((F, n), np.nan), "orientation": np.empty((F, n, 4)),
                "com": np.empty((F, 3))}
         at = np.rint(times / model.opt.timestep).astype(np.int64)
-        ledger, books = Ledger(), _Books(mujoco, model)
+        ledger, books = Ledger(), Books(mujoco, model)
+        effort = EffortMeter(len(ids["leg_q"]), self.settings)
         start = books.energy(data)
         driven = self.settings.body == "driven" and n > 1
         touch = np.array(data.sensordata[:2 * n])
@@ -270,101 +242,11 @@ class _Run:
                 touch += data.sensordata[:2 * n]
                 count += 1
                 books.step(data, mean, ledger)
+                effort.step(data.actuator_force)
         finally:
             watch.close()
         ledger.change = books.energy(data, settled=False) - start
-        return out, ledger
-
-
-#: the trajectory's arrays (M,) of a physics run's ledger: {array: Ledger field}
-LEDGER_ARRAYS = {"positive_work": "positive", "negative_work": "negative",
-                 "damper_work": "damper", "friction_work": "friction",
-                 "contact_work": "contact", "limit_work": "limits",
-                 "energy_change": "change"}
-
-
-class _Books:
-    """Keeps a run's :class:`Ledger`, step by step. Each force MuJoCo applied over a step
-    (computed at the step's start) does its work on the step's mean velocity, (v0 + v1) / 2:
-    with the velocity's change M^-1 F dt that is the kinetic energy's change exactly, so the
-    terms add up to the change of energy but for the integrator's treatment of gravity and
-    the positions. The contacts' part splits by MuJoCo's constraint rows: an elliptic cone's
-    first row of a contact is its normal, the rest its friction; a pyramidal cone's rows are
-    its edges n +- mu t, whose forces sum to the normal force and whose velocities' mean is
-    the normal velocity. What is left of the constraints' work is the joint limits'."""
-
-    def __init__(self, mujoco, model):
-        self.mujoco, self.model, self.dt = mujoco, model, model.opt.timestep
-        self.pyramidal = model.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
-        dims = set(model.geom_condim.tolist())
-        # every contact's rows (mukade's geoms all have condim 3): 2 (dim - 1) edges of a
-        # pyramid, or dim rows of an elliptic cone, each contact's together, after the
-        # joint limits' rows
-        self.width = None
-        if len(dims) == 1 and dims != {1}:
-            dim = dims.pop()
-            self.width = 2 * (dim - 1) if self.pyramidal else dim
-
-    def energy(self, data, settled: bool = True) -> float:
-        """The model's kinetic and potential energy (J). ``settled``: data's derived
-        quantities are of its state (after mj_forward); else they are made so."""
-        mujoco, model = self.mujoco, self.model
-        if not settled:
-            mujoco.mj_forward(model, data)
-        mujoco.mj_energyPos(model, data)
-        mujoco.mj_energyVel(model, data)
-        return float(data.energy[0] + data.energy[1])
-
-    def step(self, data, mean: np.ndarray, ledger: Ledger) -> None:
-        """Book the step just taken; ``mean`` holds the velocity it started from (and is
-        made the step's mean velocity)."""
-        dt = self.dt
-        mean += data.qvel
-        mean *= 0.5
-        servo = data.qfrc_actuator * mean                # each servo drives one joint
-        push = float(np.maximum(servo, 0.0).sum())
-        ledger.positive += push * dt
-        ledger.negative += (float(servo.sum()) - push) * dt
-        ledger.damper += float(np.dot(data.qfrc_damper, mean)) * dt
-        constraint = float(np.dot(data.qfrc_constraint, mean)) * dt
-        rows, contacts = data.nefc, data.ncon
-        if not rows or not contacts:
-            ledger.limits += constraint
-            return
-        velocity = np.empty(rows)
-        self.mujoco.mj_mulJacVec(self.model, data, velocity, mean)
-        force = data.efc_force[:rows]
-        if self.width is not None and rows >= contacts * self.width:
-            top = rows - contacts * self.width
-            f = force[top:].reshape(contacts, self.width)
-            v = velocity[top:].reshape(contacts, self.width)
-            contact = float(np.einsum("ij,ij->", f, v)) * dt
-            if self.pyramidal:   # a pyramid's edges n +- mu t: forces sum to the normal's,
-                normal = float(f.sum(axis=1) @ (0.5 * (v[:, 0] + v[:, 1]))) * dt  # speeds
-            else:                                                  # average to its speed
-                normal = float(f[:, 0] @ v[:, 0]) * dt
-        else:
-            contact, normal = self._contacts(data, force, velocity)
-        ledger.contact += normal
-        ledger.friction += contact - normal
-        ledger.limits += constraint - contact
-
-    def _contacts(self, data, force: np.ndarray, velocity: np.ndarray) -> tuple[float, float]:
-        """(all the contacts' work, their normal forces' work) in a step, contact by contact
-        (for a model whose contacts differ in their rows)."""
-        contact = normal = 0.0
-        for k in range(data.ncon):
-            first, dim = int(data.contact.efc_address[k]), int(data.contact.dim[k])
-            if first < 0:
-                continue
-            width = 2 * (dim - 1) if self.pyramidal and dim > 1 else dim
-            f, v = force[first:first + width], velocity[first:first + width]
-            contact += float(f @ v)
-            if self.pyramidal and dim > 1:
-                normal += float(f.sum()) * 0.5 * float(v[0] + v[1])
-            else:
-                normal += float(f[0] * v[0])
-        return contact * self.dt, normal * self.dt
+        return out, ledger, effort.result(model.nu - len(ids["leg_q"]))
 
 
 #: MuJoCo's warnings that mean its state is no longer the model's (it resets it on the

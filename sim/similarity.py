@@ -8,11 +8,11 @@ as mass x length^2; dimensionless settings (friction, damping ratios, angles) st
 the same Froude number v^2 / (g l) (its gait's frequency times sqrt(q / s)), such a model goes
 the same body lengths per cycle: the same motion in units of its own length and time.
 
-``physics.scaling = "similar"`` reads a job's gains, damping, stiffness and step as the thesis'
-body's and scales them, with the MuJoCo settings mukade leaves at MuJoCo's defaults (the
-joints' armature, the contacts' softness and their rolling and torsional friction, which are
-lengths and times too), to the model's body; ``"absolute"`` (the default) takes them as
-given, in SI units, at any size. The thesis' body gets the same values either way.
+``physics.scaling = "similar"`` reads a job's gains, damping, stiffness, torque limits and step
+as the thesis' body's and scales them, with the MuJoCo settings mukade leaves at MuJoCo's
+defaults (the joints' armature, the contacts' softness and their rolling and torsional
+friction, which are lengths and times too), to the model's body; ``"absolute"`` (the default)
+takes them as given, in SI units, at any size. The thesis' body gets the same values either way.
 """
 
 from __future__ import annotations
@@ -84,6 +84,7 @@ def effective(spec: ModelSpec, settings: PhysicsSettings | None = None) -> Physi
         return p
     u = scales(replace(spec, physics=p))
     return replace(p, leg_gain=p.leg_gain * u.torque, leg_damping=p.leg_damping * u.damping,
+                   leg_torque=p.leg_torque * u.torque, body_torque=p.body_torque * u.torque,
                    body_gain=p.body_gain * u.torque,
                    body_stiffness=p.body_stiffness * u.torque,
                    body_damping=p.body_damping * u.damping, timestep=p.timestep * u.time)

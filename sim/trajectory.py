@@ -27,8 +27,9 @@ MAX_BYTES = 2 << 30
 #: legs have (a run without any), and the world's (a run on the straight, flat track)
 OPTIONAL = ("legs", "foot_force", "joint_target", "body_target", "body_orientation",
             "com_position", "mass", "positive_work", "negative_work", "damper_work",
-            "friction_work", "contact_work", "limit_work", "energy_change", "world",
-            "ground_grid")
+            "friction_work", "contact_work", "limit_work", "energy_change", "leg_saturation",
+            "body_saturation", "leg_torque_peak", "body_torque_rms", "body_torque_peak",
+            "world", "ground_grid")
 #: per-model dimensions stored beside the arrays (each an (M,) array of that name)
 DIMENSION_KEYS = ("segments", "segment_spacing", "segment_length", "segment_width", "hip_offset",
                   "leg_reach", "body_height", "coxa_length", "femur_length", "tibia_length")
@@ -65,6 +66,9 @@ class Trajectory:
     (each servo's own); damper_work, the joints' dampers'; friction_work, the ground's
     sliding friction's; contact_work, the contacts' normal forces'; limit_work, the joint
     limits'; energy_change, the kinetic and potential energy at the end less at the start.
+    The servos' effort, (M,) each (:class:`mukade.sim.physics.Effort`): leg_saturation and
+    body_saturation, the fraction of servo-steps at the torque limit (NaN: no limit);
+    leg_torque_peak, body_torque_rms and body_torque_peak, N m.
     Those but body_orientation are physics legs' only: NaN for the other models, and None
     (not in the file) where no model has physics legs.
     world : () str, the course and the ground as JSON (``mukade.sim.world``); ground_grid :
@@ -103,6 +107,11 @@ class Trajectory:
     contact_work: np.ndarray | None = None
     limit_work: np.ndarray | None = None
     energy_change: np.ndarray | None = None
+    leg_saturation: np.ndarray | None = None
+    body_saturation: np.ndarray | None = None
+    leg_torque_peak: np.ndarray | None = None
+    body_torque_rms: np.ndarray | None = None
+    body_torque_peak: np.ndarray | None = None
     world: np.ndarray | None = None
     ground_grid: np.ndarray | None = None
 
@@ -250,7 +259,8 @@ _PHYSICS_LAYOUT = [("foot_force", "f", "MFN2"), ("joint_target", "f", "MFN23"),
                    ("com_position", "f", "MF3"), ("mass", "f", "M")] + [
     (name, "f", "M") for name in ("positive_work", "negative_work", "damper_work",
                                   "friction_work", "contact_work", "limit_work",
-                                  "energy_change")]
+                                  "energy_change", "leg_saturation", "body_saturation",
+                                  "leg_torque_peak", "body_torque_rms", "body_torque_peak")]
 #: arrays that must be finite within each model's own segments (padding is NaN)
 _FINITE = ("body_position", "body_forward", "phase", "foot_position", "joint_angles")
 

@@ -145,21 +145,41 @@ def test_the_energy_ledger_closes(walking, cone):
 def test_the_contacts_are_split_the_same_row_by_row(walking):
     """The ledger's contact split on its fast path (every contact's rows alike) and contact
     by contact (any model) give the same friction and normal work."""
-    from mukade.sim import physics
+    from mukade.sim.energetics import Books
     fast = walking[(0.33, 0.66)].ledger
-    slow_books = physics._Books.__init__
+    slow_books = Books.__init__
 
     def contact_by_contact(self, mujoco, model):
         slow_books(self, mujoco, model)
         self.width = None
-    physics._Books.__init__ = contact_by_contact
+    Books.__init__ = contact_by_contact
     try:
         slow = simulate_physics(spec(0.33, 0.66), sample_times(4.0, FPS)).ledger
     finally:
-        physics._Books.__init__ = slow_books
+        Books.__init__ = slow_books
     for name in ("positive", "damper", "friction", "contact", "limits", "change"):
         assert getattr(slow, name) == pytest.approx(getattr(fast, name), rel=1e-9,
                                                     abs=1e-6), name
+
+
+def test_torque_limits_hold_and_say_how_often_they_bind():
+    """A servo's torque limit is its actuator's force range: no servo exerts more, and the
+    run says what fraction of servo-steps sat at it. Unlimited, the run says how hard the
+    servos pushed (the body's yaw servos far beyond what the feet's friction can hold: mu m g
+    L / 4, about 19 kN m for the thesis' body at mu 0.6)."""
+    free = simulate_physics(spec(0.0, 1.0), sample_times(2.0, FPS))
+    e = free.effort
+    assert math.isnan(e.leg_saturation) and math.isnan(e.body_saturation)
+    assert e.body_torque_peak >= e.body_torque_rms > 0 and e.leg_torque_peak > 0
+    limit = float(f"{0.5 * e.body_torque_rms:.6g}")      # as the MJCF writes it
+    legs = float(f"{0.9 * e.leg_torque_peak:.6g}")
+    held = simulate_physics(spec(0.0, 1.0), sample_times(2.0, FPS),
+                            PhysicsSettings(body_torque=limit, leg_torque=legs))
+    h = held.effort
+    assert h.body_torque_peak <= limit * (1 + 1e-9)
+    assert h.leg_torque_peak <= legs * (1 + 1e-9)
+    assert 0.3 < h.body_saturation <= 1.0 and 0.0 <= h.leg_saturation < 0.1
+    assert f'forcerange="{-limit:.9g} {limit:.9g}"' in held.xml
 
 
 def test_physics_legs_fill_the_same_trajectory_as_the_others(tmp_path):
@@ -237,4 +257,6 @@ def test_the_physics_metrics_of_a_run():
     assert all(math.isnan(getattr(f, k)) for k in (
         "foot_force_max_n", "weight_carried", "tracking_error_rms_deg", "cost_of_transport",
         "damper_dissipation", "friction_dissipation", "joint_net_work",
-        "energy_ledger_residual", "com_work_j_per_kg_m"))
+        "energy_ledger_residual", "com_work_j_per_kg_m", "leg_saturation",
+        "body_saturation", "leg_torque_peak_nm", "body_torque_rms_nm", "body_torque_peak_nm"))
+    assert math.isnan(p.body_saturation) and p.body_torque_rms_nm > 0
