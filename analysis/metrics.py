@@ -17,7 +17,7 @@ from mukade.sim.controllers import CONTROLLERS
 from mukade.sim.trajectory import Trajectory
 from mukade.sim.world import world_of
 
-from .conclusion import Conclusion, conclude
+from .conclusion import Conclusion, conclude, tie_relative
 from .contacts import (
     contacts_of,
     footfall_errors,
@@ -418,7 +418,8 @@ class RunMetrics:
     def conclusion(self) -> Conclusion:
         """The models' ordering by distance and whether the fastest's lead is a win or a tie
         (:func:`mukade.analysis.conclusion.conclude`)."""
-        return conclude([m.label for m in self.models], [m.distance_m for m in self.models])
+        return conclude([m.label for m in self.models], [m.distance_m for m in self.models],
+                        tie_relative(m.legs for m in self.models))
 
     def as_dict(self) -> dict[str, Any]:
         """The figures by name (``models``: a dict per model; ``conclusion``: the ordering,

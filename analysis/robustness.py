@@ -15,7 +15,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .conclusion import Conclusion, conclude, holding_range, margins, tie_tolerance
+from .conclusion import (
+    TIE_RELATIVE,
+    Conclusion,
+    conclude,
+    holding_range,
+    margins,
+    tie_tolerance,
+)
 
 #: the kinds of setting: numerical (how finely the same model is computed), model (a
 #: continuous modelling choice), choice (a discrete one: the legs, the friction, ...)
@@ -82,11 +89,12 @@ class Robustness:
 
 
 def summarise(labels: Sequence[str], base: Sequence[float], trials: Sequence[Trial],
-              bases: dict[str, float | str]) -> Robustness:
+              bases: dict[str, float | str], relative: float = TIE_RELATIVE) -> Robustness:
     """The :class:`Robustness` of a job whose models ``labels`` went ``base`` metres, from
     its ``trials``; ``bases``: each setting's own value (a factor setting's is 1; None where
-    the models differ in it)."""
-    baseline = conclude(labels, base)
+    the models differ in it); ``relative``: the job's tie tolerance (its controllers',
+    :func:`mukade.analysis.conclusion.tie_relative`), which every trial's ties use too."""
+    baseline = conclude(labels, base, relative)
     base_margin = baseline.lead_m
     out = []
     shift = 0.0
@@ -96,7 +104,7 @@ def summarise(labels: Sequence[str], base: Sequence[float], trials: Sequence[Tri
         winner = [w for w, _ in found]
         if mine[0].kind == "numerical":
             shift = max([shift] + [abs(w - base_margin) for w in winner if not math.isnan(w)])
-        out.append(_setting(mine, found, bases[path]))
+        out.append(_setting(mine, found, bases[path], relative))
     top = abs(baseline.distances[0]) if baseline.distances else 0.0
     return Robustness(labels=tuple(labels), baseline=baseline, settings=tuple(out),
                       numerical_shift_m=shift,
@@ -104,7 +112,7 @@ def summarise(labels: Sequence[str], base: Sequence[float], trials: Sequence[Tri
 
 
 def _setting(trials: Sequence[Trial], found: Sequence[tuple[float, float]],
-             base: float | str | None) -> SettingSummary:
+             base: float | str | None, relative: float) -> SettingSummary:
     first = trials[0]
     values = tuple(t.value for t in trials)
     winner = [w for w, _ in found]
@@ -121,7 +129,7 @@ def _setting(trials: Sequence[Trial], found: Sequence[tuple[float, float]],
                   holding_range(values + more, holds_order + yes, centre))
     known = [w for w in winner if not math.isnan(w)]
     ties = tuple(t.value for t, w in zip(trials, winner)
-                 if abs(w) <= tie_tolerance(max(t.distances)))
+                 if abs(w) <= tie_tolerance(max(t.distances), relative))
     return SettingSummary(
         path=first.path, kind=first.kind, scale=first.scale, base=base, values=values,
         winner_holds=ranges[0], order_holds=ranges[1],

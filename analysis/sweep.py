@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .conclusion import tie_tolerance
+from .conclusion import TIE_RELATIVE, tie_relative, tie_tolerance
 from .metrics import ModelMetrics
 
 #: the metrics a sweep's table keeps of each model (fields of :class:`.metrics.ModelMetrics`)
@@ -47,7 +47,8 @@ def tied_with_best(table: list[dict]) -> list[int]:
     mixes the sweep cannot tell from the best (:func:`mukade.analysis.conclusion.tie_tolerance`)."""
     order = fastest(table, len(table))
     top = table[order[0]]["distance_m"]
-    return [k for k in order if top - table[k]["distance_m"] <= tie_tolerance(top)]
+    relative = tie_relative(row.get("legs") for row in table)
+    return [k for k in order if top - table[k]["distance_m"] <= tie_tolerance(top, relative)]
 
 
 def sweep_grid(part: list[dict]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -136,8 +137,10 @@ class Column:
     tied: tuple[float, ...]
 
 
-def best_along(xs: np.ndarray, ys: np.ndarray, grid: np.ndarray) -> list[Column]:
-    """For each x with data, the fastest y and the ys tied with it."""
+def best_along(xs: np.ndarray, ys: np.ndarray, grid: np.ndarray,
+               relative: float = TIE_RELATIVE) -> list[Column]:
+    """For each x with data, the fastest y and the ys tied with it (within ``relative`` of
+    its distance: the sweep's controllers' tie tolerance, :func:`tie_relative`)."""
     out = []
     for i, x in enumerate(xs):
         column = grid[:, i]
@@ -146,7 +149,7 @@ def best_along(xs: np.ndarray, ys: np.ndarray, grid: np.ndarray) -> list[Column]
         k = int(np.nanargmax(column))
         top = float(column[k])
         tied = tuple(float(y) for y, d in zip(ys, column, strict=True)
-                     if np.isfinite(d) and top - d <= tie_tolerance(top))
+                     if np.isfinite(d) and top - d <= tie_tolerance(top, relative))
         out.append(Column(float(x), float(ys[k]), top, tied))
     return out
 

@@ -9,7 +9,6 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from mukade.analysis.conclusion import TIE_RELATIVE
 from mukade.analysis.robustness import Robustness, SettingSummary, Trial
 
 from .tables import csv_table, fastest_text, markdown_table, markdown_text, number
@@ -88,7 +87,7 @@ def robustness_markdown(r: Robustness, title: str, skipped: Sequence[str], legs:
     shift = r.numerical_shift_m
     lines += ["", f"Numerical settings alone move the winner's margin by at most "
               f"{shift:.3g} m ({100 * r.numerical_shift_fraction:.3g} % of the winner's "
-              f"distance). A lead counts as a win above {100 * TIE_RELATIVE:g} % of the "
+              f"distance). A lead counts as a win above {100 * b.relative:g} % of the "
               f"winner's distance ({b.tolerance_m:.3g} m here)"
               + (": within that, a tie." if shift <= b.tolerance_m else
                  "; here the numerical settings move it by more, so this job's conclusion "

@@ -14,6 +14,7 @@ from mukade.analysis.biology import (
     THEORY_NO_UNDULATION_BLC,
     THEORY_WORST_BLC,
 )
+from mukade.analysis.conclusion import tie_relative
 from mukade.analysis.sweep import (
     best_along,
     offset_series,
@@ -143,7 +144,7 @@ def settings_figure(table: list[dict], x_path: str, y_path: str, duration: float
     xs, ys, grid = settings_grid(table, x_path, y_path)
     px, x_label = _scaled(xs, x_path)
     py, y_label = _scaled(ys, y_path)
-    columns = best_along(xs, ys, grid)
+    columns = best_along(xs, ys, grid, tie_relative(row.get("legs") for row in table))
     ridge_points = np.array([(px[np.searchsorted(xs, c.x)], py[np.searchsorted(ys, c.best)])
                              for c in columns]).reshape(-1, 2)
     top = max(columns, key=lambda c: c.distance_m)
@@ -165,7 +166,8 @@ def settings_markdown(table: list[dict], x_path: str, y_path: str, heading: str,
     bold), each column's fastest value and its tie band, and how the fastest moves."""
     from .tables import markdown_table
     xs, ys, grid = settings_grid(table, x_path, y_path)
-    columns = best_along(xs, ys, grid)
+    relative = tie_relative(row.get("legs") for row in table)
+    columns = best_along(xs, ys, grid, relative)
     best = {c.x: c.best for c in columns}
     rows = []
     for j, y in enumerate(ys):
@@ -206,7 +208,8 @@ def settings_markdown(table: list[dict], x_path: str, y_path: str, heading: str,
               "column in bold.", "",
               *markdown_table([f"{y_name} \\ {x_name}", *(f"{x:g}" for x in xs)], rows), "",
               *markdown_table([x_name, f"fastest {y_name}", "distance (m)",
-                               "tied with it (0.2 %)", f"within {100 * NEAR:g} %"], summary),
+                               f"tied with it ({100 * relative:g} %)",
+                               f"within {100 * NEAR:g} %"], summary),
               "",
               sentence + "."]
     return "\n".join(lines) + "\n"

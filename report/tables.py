@@ -10,7 +10,7 @@ import math
 import re
 from collections.abc import Iterable, Sequence
 
-from mukade.analysis.conclusion import TIE_RELATIVE, Conclusion
+from mukade.analysis.conclusion import Conclusion
 from mukade.analysis.metrics import RunMetrics, controller_pairs
 from mukade.sim.controllers import CONTROLLERS
 from mukade.sim.model import GaitSettings
@@ -70,16 +70,18 @@ def distances_csv(metrics: RunMetrics, paper: dict[str, float]) -> str:
 
 def fastest_text(c: Conclusion, text=markdown_text) -> str:
     """A conclusion in words, wherever mukade says one (distances.md, the terminal,
-    robustness.md, the paper's tables): 'D (lead 2.62 m)', or 'a tie: D and B (D leads by
-    0.005 m, under the 0.108 m a win needs: 0.2 % of the distance)'; labels through ``text``
+    robustness.md, the paper's tables): 'D (lead 2.62 m, over the 0.116 m a win needs: 0.2 %
+    of the distance)', or 'a tie: D and B (D leads by 0.005 m, under the 0.108 m a win needs:
+    0.2 % of the distance)', the tolerance the conclusion used; labels through ``text``
     (markdown's escaping; ``str`` for the terminal)."""
     if not c.tied:
-        lead = f" (lead {c.lead_m:.3g} m)" if len(c.order) > 1 else ""
+        lead = (f" (lead {c.lead_m:.3g} m, over the {c.tolerance_m:.3g} m a win needs: "
+                f"{100 * c.relative:g} % of the distance)" if len(c.order) > 1 else "")
         return f"{text(c.order[0])}{lead}"
     names = [text(label) for label in c.tied]
     return (f"a tie: {', '.join(names[:-1])} and {names[-1]} ({names[0]} leads by "
             f"{c.lead_m:.3g} m, under the {c.tolerance_m:.3g} m a win needs: "
-            f"{100 * TIE_RELATIVE:g} % of the distance)")
+            f"{100 * c.relative:g} % of the distance)")
 
 
 def world_text(world) -> str | None:

@@ -41,6 +41,9 @@ class Controller:
     paired_with : the controller its rows are set beside in a table where a run has a mix with
     both (FK beside IK).
     dashed : drawn dashed in a plot that has other controllers too.
+    tie_relative : a lead among its models counts as a win only above this fraction of the
+        winner's distance: about 2.5 times the most its numerical settings alone move a
+        winner's margin, measured on verifications 1 to 3 (docs/science.md, "Wins and ties").
     gait_problem : why a gait cannot run with it (a message that begins with the key), or None.
     course_problem : why it cannot follow a course with this gait, (key, words), or None.
     """
@@ -58,6 +61,7 @@ class Controller:
     chain: bool = False
     paired_with: str | None = None
     dashed: bool = False
+    tie_relative: float = 0.002
     gait_problem: Callable[[GaitSettings], str | None] = lambda gait: None
     course_problem: Callable[[GaitSettings], tuple[str, str] | None] = lambda gait: None
 
@@ -172,17 +176,23 @@ def _fk_course(gait: GaitSettings) -> tuple[str, str] | None:
 
 #: every leg controller, by name, in the order the job format lists them
 CONTROLLERS: dict[str, Controller] = {c.name: c for c in (
+    # IK: the head's path is closed-form, no numerical setting moves a margin; FK: the
+    # frame rate, the integration step and the friction smoothing move one by at most
+    # 0.081 % of the winner's distance; physics: the time step (0.5 to 2 ms) and the frame
+    # rate by up to 1.63 % (verification 2, the 2 ms step; the friction cone, a model of
+    # friction rather than a numerical setting, by up to 10 %: docs/physics.md)
     Controller("ik", "IK", "IK legs", ("ik",), _fill_ik, solves_ik=True,
-               gait_problem=_ik_gait),
+               tie_relative=0.002, gait_problem=_ik_gait),
     Controller("fk", "FK", "FK legs", ("fk",), _fill_fk, prescribed=True, chain=True,
-               paired_with="ik", dashed=True, course_problem=_fk_course),
+               paired_with="ik", dashed=True, tie_relative=0.002, course_problem=_fk_course),
     Controller("physics", "physics", "physics legs", ("physics",), _fill_physics,
                arrays={"foot_force": ("M", "F", "N", 2), "joint_target": ("M", "F", "N", 2, 3),
                        "body_target": ("M", "F", "N"), "body_orientation": ("M", "F", "N", 4),
                        "com_position": ("M", "F", 3), "mass": ("M",),
                        **{name: ("M",) for name in (*physics.LEDGER_ARRAYS,
                                                     *physics.EFFORT_ARRAYS)}},
-               rolls=True, has_mass=True, prescribed=True, course_problem=_steered_stride),
+               rolls=True, has_mass=True, prescribed=True, tie_relative=0.04,
+               course_problem=_steered_stride),
 )}
 
 

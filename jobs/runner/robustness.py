@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import time
 
+from mukade.analysis.conclusion import tie_relative
 from mukade.analysis.metrics import travel
 from mukade.analysis.robustness import Robustness, Trial, summarise
 from mukade.jobs.engine.executors import RunOptions, run_chunks
@@ -58,7 +59,8 @@ def robustness(job: Job, options: RunOptions | None = None
     done = [Trial(path=s.name, kind=s.kind, value=v, scale=s.scale, distances=d)
             for (s, v, _), d in zip(plan, found[1:], strict=True)]
     bases = {s.name: base_value(job, s) for s in SETTINGS if applies(job, s)}
-    summary = summarise(labels, found[0], done, bases)
+    summary = summarise(labels, found[0], done, bases,
+                        tie_relative(spec.gait.legs for spec in job.model_specs()))
     return summary, done, skipped, time.perf_counter() - started
 
 

@@ -13,6 +13,7 @@ from mukade.analysis.conclusion import (
     conclude,
     holding_range,
     margins,
+    tie_relative,
     tie_tolerance,
 )
 from mukade.analysis.robustness import Trial, summarise
@@ -27,13 +28,29 @@ def test_a_lead_within_the_tolerance_is_a_tie_and_names_the_tied_models():
     assert c.tolerance_m == pytest.approx(TIE_RELATIVE * 54.242)
     assert c.tied == ("D", "B") and c.winner is None
     assert fastest_text(c, str).startswith("a tie: D and B (D leads by 0.005 m, under the")
-    assert fastest_text(conclude(["A", "D"], [40.0, 58.0]), str) == "D (lead 18 m)"
+    assert fastest_text(conclude(["A", "D"], [40.0, 58.0]), str) == \
+        "D (lead 18 m, over the 0.116 m a win needs: 0.2 % of the distance)"
 
 
 def test_a_lead_above_the_tolerance_is_a_win():
     c = conclude(["A", "B", "C", "D"], [32.071, 49.884, 50.436, 50.044])
     assert c.winner == "C" and not c.tied
     assert c.lead_m == pytest.approx(0.392)
+
+
+def test_each_controller_has_its_own_tolerance_and_a_mix_takes_the_loosest():
+    """Physics margins move up to 1.63 % with the time step (FK's 0.081 %): a physics lead
+    needs 4 % of the winner's distance, an IK or FK lead 0.2 %; verification 2 at mu 1.0
+    (C 0.86 m ahead of 44.6 m, 2 %) is a tie with physics legs, a win by IK's rule; the text
+    names the tolerance it used."""
+    assert tie_relative(["ik"]) == tie_relative(["fk", "ik"]) == TIE_RELATIVE
+    assert tie_relative(["ik", "physics"]) == tie_relative(["physics"]) == 0.04
+    assert tie_relative([]) == TIE_RELATIVE
+    labels, mu1 = ["A", "B", "C", "D"], [28.01, 43.73, 44.59, 43.05]
+    physics = conclude(labels, mu1, tie_relative(["physics"]))
+    assert physics.tied == ("C", "B", "D") and physics.relative == 0.04
+    assert "4 % of the distance" in fastest_text(physics, str)
+    assert conclude(labels, mu1).winner == "C"
 
 
 def test_the_tolerance_has_a_floor_and_one_model_always_wins():
