@@ -73,6 +73,8 @@ class Dimensions:
 BODIES = ("driven", "passive")
 #: MuJoCo's friction cones: the default pyramid, or the exact (elliptic) Coulomb cone
 CONES = ("pyramidal", "elliptic")
+#: where the physics servos' targets come from
+TARGETS = ("fk", "ik")
 #: how ``physics.scaling`` reads the gains, damping, stiffness and step (mukade.sim.similarity)
 SCALINGS = ("absolute", "similar")
 #: the highest friction a pyramidal cone is run at: measured stable to 3 (the feet carry the
@@ -212,6 +214,12 @@ class PhysicsSettings:
     cone: str = setting(
         "pyramidal", "", "`physics` legs: MuJoCo's friction cone, `pyramidal` (its default; "
         "friction at most 3) or `elliptic` (the exact Coulomb cone; slower)")
+    targets: str = setting(
+        "fk", "", "`physics` legs: the servos' targets: `fk`, the FK controller's joint angles "
+        "(each leg on its own phase, the segments lagging by `gait.leg_waves`); `ik`, the IK "
+        "controller's, the thesis' method (the feet on the head's footholds, the body on its "
+        "path: the yaw servos take the IK body's heading differences), on the straight track "
+        "with a gait IK legs can walk")
     scaling: str = setting(
         "absolute", "", "`physics` legs: how the gains, damping, stiffness and timestep are "
         "read: `absolute`, in SI units as given; `similar`, as the thesis' body's (leg reach "

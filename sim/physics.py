@@ -45,7 +45,7 @@ from .similarity import effective, scales
 from .steer import CHUNK, BodySteering
 
 __all__ = ["BODIES", "EFFORT_ARRAYS", "LEDGER_ARRAYS", "Effort", "Ledger", "PhysicsSettings",
-           "simulate_physics", "targets"]
+           "ik_targets", "simulate_physics", "targets"]
 def run_xml(spec: ModelSpec, duration: float,
             colour: tuple[float, float, float] = (0.85, 0.45, 0.15)) -> str:
     """The MJCF that :func:`simulate_physics` runs for a model walking ``duration`` seconds
@@ -103,6 +103,19 @@ def targets(spec: ModelSpec, t: np.ndarray, steering: np.ndarray | None = None
                            spec.gait.duty_factor)[0]
     phi = law.phi1 * body_phase_value(theta, P, law.body_phase)         # eq. 3.5
     return angles, phi[:, 1:] - phi[:, :-1]
+
+
+def ik_targets(spec: ModelSpec, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The servo targets of ``physics.targets = "ik"`` at times ``t`` (K,): the joint angles
+    (K, N, 2, 3) the IK controller gives the model (the thesis' method, :mod:`.kinematic`),
+    and the yaw hinges' (K, N - 1) differences of its segments' headings (segment i's minus
+    the one in front's), as :func:`targets` gives the FK's."""
+    from .kinematic import ik_arrays
+    ik = ik_arrays([replace(spec, gait=replace(spec.gait, legs="ik"))], np.asarray(t))
+    forward = ik["body_forward"][0]
+    heading = np.arctan2(-forward[..., 0], forward[..., 1])              # (K, N)
+    turn = heading[:, 1:] - heading[:, :-1]
+    return ik["joint_angles"][0], (turn + np.pi) % (2 * np.pi) - np.pi
 
 
 @dataclass
@@ -322,7 +335,9 @@ class _Commands:
         """Hold the targets and commands of steps a to b (inclusive) under ``steering``."""
         s = self.settings
         lo, hi = (a, b) if steering is not None else (max(a - 1, 0), min(b + 1, self.steps))
-        legs, yaw = targets(self.spec, np.arange(lo, hi + 1) * self.dt, steering)
+        t = np.arange(lo, hi + 1) * self.dt
+        legs, yaw = (ik_targets(self.spec, t) if s.targets == "ik" else
+                     targets(self.spec, t, steering))
         rate = np.gradient(legs, self.dt, axis=0) if len(legs) > 1 else np.zeros_like(legs)
         leg = legs + (s.leg_damping / s.leg_gain) * rate
         yaw_rate = np.gradient(yaw, self.dt, axis=0) if len(yaw) > 1 else 0.0 * yaw

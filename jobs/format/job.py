@@ -516,6 +516,15 @@ def physics_problem(job: Job, model: ModelEntry) -> tuple[str, str] | None:
                             f"only to {PYRAMID_FRICTION:g} (at 5 the feet carry half its "
                             f"weight); expected at most {PYRAMID_FRICTION:g}, or "
                             'physics.cone = "elliptic"')
+    if p.targets == "ik":
+        why = CONTROLLERS["ik"].gait_problem(model.gait.settings())
+        if why is not None:
+            return "targets", (f'"ik", the IK controller\'s angles, but {why.split(";")[0]}; '
+                               'expected physics.targets = "fk", or a gait IK legs can walk')
+        if job.path.kind != "straight":
+            return "targets", (f'"ik" on the {job.path.kind} course, where the physics legs '
+                               'steer by the FK strides; expected physics.targets = "fk", or '
+                               'the straight track')
     spec = job.model_specs([model])[0]
     broken = stability.problems(spec, 1.0 / job.info.fps)
     if broken:

@@ -25,6 +25,7 @@ from mukade.sim.model import (
     MATCH_IK,
     MIN_FRICTION,
     SCALINGS,
+    TARGETS,
     WAVE_DIRECTIONS,
     Dimensions,
     FKSettings,
@@ -194,6 +195,7 @@ class Physics:
     body_stiffness: float = num(**_sim(PhysicsSettings, "body_stiffness"), lo=0, hi=1e10)
     body_damping: float = num(**_sim(PhysicsSettings, "body_damping"), lo=0, hi=1e9)
     cone: str = choice(**_sim(PhysicsSettings, "cone", unit=None), options=CONES)
+    targets: str = choice(**_sim(PhysicsSettings, "targets", unit=None), options=TARGETS)
     scaling: str = choice(**_sim(PhysicsSettings, "scaling", unit=None), options=SCALINGS)
 
     def settings(self) -> PhysicsSettings:

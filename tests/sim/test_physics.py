@@ -4,6 +4,7 @@ with the gait switched off, its servos track the FK angles, and its feet carry i
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -180,6 +181,25 @@ def test_torque_limits_hold_and_say_how_often_they_bind():
     assert h.leg_torque_peak <= legs * (1 + 1e-9)
     assert 0.3 < h.body_saturation <= 1.0 and 0.0 <= h.leg_saturation < 0.1
     assert f'forcerange="{-limit:.9g} {limit:.9g}"' in held.xml
+
+
+def test_ik_targets_are_the_ik_controllers_angles_and_headings():
+    """physics.targets = "ik": the servos' targets are the IK legs' joint angles and the
+    IK body's heading differences, sample for sample; the physics body tracks them."""
+    from mukade.sim.physics import ik_targets
+    from mukade.sim.simulate import simulate
+    ik = ModelSpec("m", 0.33, 0.66)
+    times = sample_times(2.0, FPS)
+    kin = simulate([ik], times, FPS)
+    angles, yaw = ik_targets(ik, times)
+    assert np.array_equal(angles, kin.joint_angles[0])
+    heading = np.arctan2(-kin.body_forward[0, ..., 0], kin.body_forward[0, ..., 1])
+    assert np.allclose(yaw, np.diff(heading, axis=1), atol=1e-12)
+    r = simulate_physics(replace(ik, gait=GaitSettings(legs="physics")), times,
+                         PhysicsSettings(targets="ik"))
+    assert np.allclose(r.target, angles)
+    assert math.degrees(float(np.sqrt(np.mean(r.tracking_error ** 2)))) < 2.0
+    assert r.body[-1, 0, 1] - r.body[0, 0, 1] > 2.0
 
 
 def test_physics_legs_fill_the_same_trajectory_as_the_others(tmp_path):

@@ -53,6 +53,19 @@ def test_a_friction_the_pyramidal_cone_cannot_hold_is_refused(tiny_job, tmp_path
                  "--out", str(out), "-q"]) == 0
 
 
+def test_ik_targets_need_a_gait_ik_legs_walk_and_the_straight_track(tiny_job):
+    """physics.targets = "ik" takes the IK controller's angles, so it needs what IK legs need
+    (one line naming the setting and what to do), and the straight track (the physics legs
+    steer a course by the FK strides)."""
+    base = ("gait.legs=physics", 'physics.targets="ik"')
+    assert load_job(tiny_job(*base)).models[0].physics.targets == "ik"
+    with pytest.raises(MukadeError, match='physics.targets: "ik", the IK controller.s '
+                                          "angles, but duty_factor 0.6"):
+        load_job(tiny_job(*base, "gait.duty_factor=0.6"))
+    with pytest.raises(MukadeError, match='physics.targets: "ik" on the arc course'):
+        load_job(tiny_job(*base, 'path.kind="arc"', "path.radius=20"))
+
+
 @pytest.mark.parametrize("name, verification", [("physics", "verification1"),
                                                 ("physics2", "verification2"),
                                                 ("physics3", "verification3")])
