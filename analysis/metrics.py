@@ -121,6 +121,13 @@ def wave_metrics(traj: Trajectory, m: int) -> dict:
 COM_WORK_ANIMALS = 0.9
 
 
+def gravity(traj: Trajectory, m: int) -> float:
+    """The gravity model ``m`` walked under: its physics' (``physics.gravity``), or the
+    standard 9.80665 m/s^2 for a kinematic model (and a trajectory of an earlier mukade)."""
+    g = traj.gravity
+    return float(g[m]) if g is not None and np.isfinite(g[m]) else GRAVITY
+
+
 def physics_metrics(traj: Trajectory, m: int, distance: float) -> dict[str, float]:
     """What only physics legs have, for model ``m`` that went ``distance`` metres:
     foot_force_max_n, the largest normal force on one foot (N); weight_carried, the feet's
@@ -169,7 +176,7 @@ def physics_metrics(traj: Trajectory, m: int, distance: float) -> dict[str, floa
         settled[:] = True
     force = traj.foot_force[m, :, :n]
     mass = float(traj.mass[m])
-    weight = mass * GRAVITY
+    weight = mass * gravity(traj, m)
     span = np.flatnonzero(settled)[np.flatnonzero(settled) < (whole.stop or len(traj.time))]
     error = traj.joint_angles[m, :, :n] - traj.joint_target[m, :, :n]
 
@@ -232,7 +239,7 @@ def com_work(traj: Trajectory, m: int, mass: float, distance: float) -> float:
     dt = np.diff(traj.time)
     velocity = np.diff(com, axis=0) / dt[:, None]
     height = 0.5 * (com[1:, 2] + com[:-1, 2])
-    energy = 0.5 * np.sum(velocity ** 2, axis=1) + GRAVITY * height      # per kilogram
+    energy = 0.5 * np.sum(velocity ** 2, axis=1) + gravity(traj, m) * height   # per kg
     return float(np.clip(np.diff(energy), 0.0, None).sum()) / distance
 
 
@@ -428,7 +435,8 @@ class RunMetrics:
         return {"duration_s": self.duration_s, "samples": self.samples, "fps": self.fps,
                 "fastest": self.fastest,
                 "conclusion": {"order": list(c.order), "lead_m": c.lead_m,
-                               "tolerance_m": c.tolerance_m, "winner": c.winner,
+                               "tolerance_m": c.tolerance_m,
+                               "tolerance_relative": c.relative, "winner": c.winner,
                                "tied": list(c.tied)},
                 "models": [m.as_dict() for m in self.models]}
 
@@ -506,7 +514,7 @@ def model_metrics(traj: Trajectory, m: int) -> ModelMetrics:
         undulation=float(traj.undulation[m]),
         distance_m=distance,
         mean_speed_m_s=distance / duration if duration > 0 else 0.0,
-        froude_number=((distance / duration) ** 2 / (GRAVITY * traj.dims["leg_reach"][m])
+        froude_number=((distance / duration) ** 2 / (gravity(traj, m) * traj.dims["leg_reach"][m])
                        if duration > 0 else 0.0),
         body_lengths_per_cycle=distance / cycles / body_length if cycles > 0 else 0.0,
         body_lengths_per_second=distance / duration / body_length if duration > 0 else 0.0,

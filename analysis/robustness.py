@@ -4,7 +4,8 @@
 setting changed at a time and hands the distances here, one :class:`Trial` per change; this
 module says, setting by setting, over which of the tested values the job's winner and its
 whole ordering stay as they are, how far the winner's margin moves, and how far the purely
-numerical settings alone move it (the ground for :data:`mukade.analysis.conclusion.TIE_RELATIVE`).
+numerical settings alone move it (the ground for each controller's tie tolerance,
+:attr:`mukade.sim.controllers.Controller.tie_relative`).
 """
 
 from __future__ import annotations

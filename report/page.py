@@ -17,6 +17,8 @@ import csv
 import html
 import io
 import json
+import math
+from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -167,7 +169,13 @@ def _best_table(run: RunFiles, top: int = 10) -> str:
     rows = list(csv.DictReader(io.StringIO(run.text(SWEEP_CSV) or "")))
     if not rows or "distance_m" not in rows[0]:
         return ""
-    rows.sort(key=lambda r: -float(r["distance_m"] or "nan"))
+    def distance(row) -> float:
+        try:
+            d = float(row["distance_m"])
+        except ValueError:
+            return math.inf
+        return -d if math.isfinite(d) else math.inf      # a failed mix sorts last
+    rows.sort(key=distance)
     keys = list(rows[0])
     head = "".join(f"<th>{_e(k)}</th>" for k in keys)
     body = "".join("<tr>" + "".join(f"<td>{_e(r[k])}</td>" for k in keys) + "</tr>"
@@ -303,9 +311,10 @@ def _file_list(run: RunFiles) -> str:
     sizes = {n: (None if n == PLACED or n.endswith("/" + PLACED) else run.files[n])
              for n in names}
     shown, groups = [], {}
+    count = Counter(n.split("/")[0] + "/" for n in names if "/" in n)
     for n in names:
         folder = n.split("/")[0] + "/" if "/" in n else ""
-        if folder and len([m for m in names if m.startswith(folder)]) > 12:
+        if folder and count[folder] > 12:
             groups.setdefault(folder, []).append(n)
         else:
             shown.append(n)

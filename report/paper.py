@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mukade.analysis.conclusion import Conclusion
+from mukade.analysis.conclusion import TIE_RELATIVE, Conclusion
 from mukade.analysis.contacts import head_contacts
 from mukade.sim.controllers import CONTROLLERS
 
@@ -148,7 +148,8 @@ def conclusion_of(base: dict) -> Conclusion:
     """robustness.json's baseline as the :class:`Conclusion` it was written from."""
     return Conclusion(order=tuple(base["order"]), distances=tuple(base["distances_m"]),
                       lead_m=base["lead_m"], tolerance_m=base["tolerance_m"],
-                      tied=tuple(base["tied"]))
+                      tied=tuple(base["tied"]),
+                      relative=base.get("tolerance_relative", TIE_RELATIVE))
 
 
 def holds_text(s: dict | None) -> str:

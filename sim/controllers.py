@@ -119,7 +119,7 @@ def _fill_physics(out: dict, holds: list, models: Sequence[ModelSpec], members: 
         out["body_target"][i, :, :w] = m.yaw_target
         out["body_orientation"][i, :, :w] = m.orientation
         out["com_position"][i] = m.com
-        out["mass"][i] = m.mass
+        out["mass"][i], out["gravity"][i] = m.mass, spec.physics.gravity
         for name, value in m.ledger.as_arrays().items():
             out[name][i] = value
         for name in physics.EFFORT_ARRAYS:
@@ -188,7 +188,7 @@ CONTROLLERS: dict[str, Controller] = {c.name: c for c in (
     Controller("physics", "physics", "physics legs", ("physics",), _fill_physics,
                arrays={"foot_force": ("M", "F", "N", 2), "joint_target": ("M", "F", "N", 2, 3),
                        "body_target": ("M", "F", "N"), "body_orientation": ("M", "F", "N", 4),
-                       "com_position": ("M", "F", 3), "mass": ("M",),
+                       "com_position": ("M", "F", 3), "mass": ("M",), "gravity": ("M",),
                        **{name: ("M",) for name in (*physics.LEDGER_ARRAYS,
                                                     *physics.EFFORT_ARRAYS)}},
                rolls=True, has_mass=True, prescribed=True, tie_relative=0.04,

@@ -167,7 +167,12 @@ def simulate_physics(spec: ModelSpec, times: np.ndarray,
     F = len(times)
     if F > 1:                      # the start ends no frame: it takes the first frame's mean
         out["normal"][0] = out["normal"][1]
-    theta = spec.gait_law().theta(times)[:, None] - np.arange(n) * segment_lag(spec)
+    if settings.targets == "ik":           # each segment re-lives the head's phase (IK's)
+        from .kinematic import ik_arrays
+        theta = ik_arrays([replace(spec, gait=replace(spec.gait, legs="ik"))],
+                          times)["phase"][0]
+    else:
+        theta = spec.gait_law().theta(times)[:, None] - np.arange(n) * segment_lag(spec)
     weight = float(np.sum(model.body_mass)) * settings.gravity
     stance = out["normal"] > 1e-3 * weight / n
     target = out["target"]

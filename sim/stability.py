@@ -173,7 +173,7 @@ def findings(spec: ModelSpec, frame: float) -> list[Finding]:
                                "physics.timestep"))
         if fam.gain_key in ("leg_gain", "body_gain"):
             lead = fam.damping / fam.gain * math.pi * spec.gait.cycle_speed
-            out.append(Finding(lead / MAX_LEAD, _lead_key(fam),
+            out.append(Finding(lead / MAX_LEAD, _lead_key(fam, spec),
                                f"{fam.damping_key} / {fam.gain_key} = "
                                f"{fam.damping / fam.gain:.3g} s makes {fam.what}' commands "
                                f"lead their targets by {lead:.3g} rad of the gait's phase "
@@ -219,13 +219,14 @@ def _mass(spec: ModelSpec) -> float:
     return _compiled(_keyed(spec))[1]
 
 
-def _lead_key(fam: Family) -> str:
+def _lead_key(fam: Family, spec: ModelSpec) -> str:
     """Which of a servo's two settings a lead too long comes from: the one further from
-    the model's own default (by its ratio to it)."""
+    the model's own default (by its ratio to it), as the job gives them (before any scaling,
+    ``physics.scaling = "similar"``)."""
     from .model import PhysicsSettings
     base = PhysicsSettings()
-    off = {key: abs(math.log(max(value, 1e-300) / getattr(base, key)))
-           for key, value in ((fam.gain_key, fam.gain), (fam.damping_key, fam.damping))}
+    off = {key: abs(math.log(max(getattr(spec.physics, key), 1e-300) / getattr(base, key)))
+           for key in (fam.gain_key, fam.damping_key)}
     return f"physics.{max(off, key=off.get)}"
 
 

@@ -26,7 +26,7 @@ MAX_BYTES = 2 << 30
 #: arrays a trajectory may lack: ``legs`` (a file of an earlier mukade), those only physics
 #: legs have (a run without any), and the world's (a run on the straight, flat track)
 OPTIONAL = ("legs", "foot_force", "joint_target", "body_target", "body_orientation",
-            "com_position", "mass", "positive_work", "negative_work", "damper_work",
+            "com_position", "mass", "gravity", "positive_work", "negative_work", "damper_work",
             "friction_work", "contact_work", "limit_work", "energy_change", "leg_saturation",
             "body_saturation", "leg_torque_peak", "body_torque_rms", "body_torque_peak",
             "world", "ground_grid")
@@ -61,8 +61,8 @@ class Trajectory:
     of the frame its legs' angles are in, axes (right, forward, up): physics legs' as MuJoCo
     integrates it, IK and FK legs' their heading's level frame (every model's; None in a file
     of an earlier mukade). com_position : (M, F, 3) the whole model's centre of mass, m.
-    mass : (M,) kg. The energy ledger of the run, (M,) each, J
-    (:class:`mukade.sim.physics.Ledger`): positive_work and negative_work, the servos'
+    mass : (M,) kg; gravity : (M,) the physics' gravity, m/s^2. The energy ledger of the run,
+    (M,) each, J (:class:`mukade.sim.physics.Ledger`): positive_work and negative_work, the servos'
     (each servo's own); damper_work, the joints' dampers'; friction_work, the ground's
     sliding friction's; contact_work, the contacts' normal forces'; limit_work, the joint
     limits'; energy_change, the kinetic and potential energy at the end less at the start.
@@ -100,6 +100,7 @@ class Trajectory:
     body_orientation: np.ndarray | None = None
     com_position: np.ndarray | None = None
     mass: np.ndarray | None = None
+    gravity: np.ndarray | None = None
     positive_work: np.ndarray | None = None
     negative_work: np.ndarray | None = None
     damper_work: np.ndarray | None = None
@@ -256,7 +257,7 @@ _LAYOUT = [("time", "f", "F"), ("walk", "fi", "M"), ("undulation", "fi", "M"),
 #: the arrays of physics legs (and every model's orientation), where a trajectory has them
 _PHYSICS_LAYOUT = [("foot_force", "f", "MFN2"), ("joint_target", "f", "MFN23"),
                    ("body_target", "f", "MFN"), ("body_orientation", "f", "MFN4"),
-                   ("com_position", "f", "MF3"), ("mass", "f", "M")] + [
+                   ("com_position", "f", "MF3"), ("mass", "f", "M"), ("gravity", "f", "M")] + [
     (name, "f", "M") for name in ("positive_work", "negative_work", "damper_work",
                                   "friction_work", "contact_work", "limit_work",
                                   "energy_change", "leg_saturation", "body_saturation",

@@ -516,6 +516,10 @@ def physics_problem(job: Job, model: ModelEntry) -> tuple[str, str] | None:
                             f"only to {PYRAMID_FRICTION:g} (at 5 the feet carry half its "
                             f"weight); expected at most {PYRAMID_FRICTION:g}, or "
                             'physics.cone = "elliptic"')
+    if p.scaling == "similar" and job.ground.kind != "flat":
+        return "scaling", ('"similar" off flat ground: the height field\'s cells (5 to 50 cm) '
+                           "are sized for the thesis' body, not scaled; expected flat ground, "
+                           'or physics.scaling = "absolute"')
     if p.targets == "ik":
         why = CONTROLLERS["ik"].gait_problem(model.gait.settings())
         if why is not None:

@@ -115,8 +115,8 @@ def execute(job: Job, out_dir: Path, *, command: list[str] | None = None,
             out.prepare()
             ledger = FrameLedger(out.root, "")
             ledger.load()
-            planned = ROBUSTNESS_FILES if robustness else planned_outputs(job, pictures)
-            planned = [*planned, PAGE]
+            planned = [*ROBUSTNESS_FILES, PAGE] if robustness else planned_outputs(job,
+                                                                                pictures)
             out.begin_run(planned, ledger.recorded())
             run = _Run(job, out, _now(), time.perf_counter(), command, list(overrides or []),
                        log, options)
@@ -142,10 +142,10 @@ def planned_outputs(job: Job, pictures: bool) -> list[str]:
     """The files a run of ``job`` writes, as far as they are known before it starts (a
     sweep's plots and best/ are claimed when they are written)."""
     if job.sweep is not None:
-        return [SWEEP_CSV, SWEEP_JSON]
+        return [SWEEP_CSV, SWEEP_JSON, PAGE]
     if job.dataset is not None:
-        return [DATASET_MD, DATASET_JSON]
-    names = [TRAJECTORY, METRICS, DISTANCES_CSV, DISTANCES_MD, BIOLOGY]
+        return [DATASET_MD, DATASET_JSON, PAGE]
+    names = [TRAJECTORY, METRICS, DISTANCES_CSV, DISTANCES_MD, BIOLOGY, PAGE]
     names += [name for name, *_ in physics_models(job)]
     if job.plots.enabled:
         fig = console.import_whole("mukade.report.figures")    # matplotlib, Ctrl-C held
@@ -357,8 +357,9 @@ def sweep_summary(summary: dict) -> str:
                     if k not in ("walk", "undulation") and "." in k)
     rate = summary.get("simulations_per_s")
     tied = summary.get("tied_with_best", 0)
+    tolerance = summary.get("tolerance_m", tie_tolerance(best["distance_m"]))
     tie = (f" (a tie with {tied} other mix{'es' if tied > 1 else ''} within the "
-           f"{tie_tolerance(best['distance_m']):.3g} m a win needs)" if tied else "")
+           f"{tolerance:.3g} m a win needs)" if tied else "")
     return (f"{summary['combinations']} simulations on {summary['workers']} worker(s) in "
             f"{summary['simulate_s']:.1f} s ({rate:.1f} per second)\n"
             f"fastest mix: walk {best['walk']:g}, undulation {best['undulation']:g}{extra}: "

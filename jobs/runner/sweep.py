@@ -12,6 +12,7 @@ from __future__ import annotations
 import time
 from dataclasses import replace
 
+from mukade.analysis.conclusion import tie_relative, tie_tolerance
 from mukade.analysis.metrics import ModelMetrics, run_metrics
 from mukade.analysis.sweep import BODY_PHASE, fastest, setting_axes, sweep_table, tied_with_best
 from mukade.jobs.engine.executors import RunOptions, run_chunks, usable_cores
@@ -72,6 +73,8 @@ def run_sweep(job: Job, out: OutputDir, options: RunOptions | None = None):
     summary = {"combinations": len(table), "workers": workers, "simulate_s": elapsed,
                "simulations_per_s": len(table) / elapsed if elapsed > 0 else None,
                "best": best, "tied_with_best": len(tied_with_best(table)) - 1,
+               "tolerance_m": tie_tolerance(best["distance_m"],
+                                            tie_relative(row.get("legs") for row in table)),
                "heatmaps": heatmaps,
                "axes": {"walk": list(job.sweep.walk), "undulation": list(job.sweep.undulation),
                         "points": [list(p) for p in job.sweep.points],

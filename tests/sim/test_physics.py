@@ -198,6 +198,7 @@ def test_ik_targets_are_the_ik_controllers_angles_and_headings():
     r = simulate_physics(replace(ik, gait=GaitSettings(legs="physics")), times,
                          PhysicsSettings(targets="ik"))
     assert np.allclose(r.target, angles)
+    assert np.array_equal(r.phase, kin.phase[0])            # each segment re-lives the head's
     assert math.degrees(float(np.sqrt(np.mean(r.tracking_error ** 2)))) < 2.0
     assert r.body[-1, 0, 1] - r.body[0, 0, 1] > 2.0
 
@@ -254,7 +255,9 @@ def test_the_physics_metrics_of_a_run():
     p, f = run_metrics(traj).models
     assert p.weight_carried == pytest.approx(1.0, abs=0.05)
     assert p.tracking_error_rms_deg < 2.0
-    weight = float(traj.mass[0]) * 9.80665
+    g = float(traj.gravity[0])
+    assert g == PhysicsSettings().gravity and np.isnan(traj.gravity[1])     # the model's own
+    weight = float(traj.mass[0]) * g
     per = weight * p.distance_m
     assert p.cost_of_transport == pytest.approx(float(traj.positive_work[0]) / per)
     assert p.damper_dissipation == pytest.approx(-float(traj.damper_work[0]) / per)
@@ -269,7 +272,7 @@ def test_the_physics_metrics_of_a_run():
     # recomputed here from the samples
     com = traj.com_position[0]
     v = np.diff(com, axis=0) * FPS
-    e = 0.5 * (v ** 2).sum(axis=1) + 9.80665 * 0.5 * (com[1:, 2] + com[:-1, 2])
+    e = 0.5 * (v ** 2).sum(axis=1) + g * 0.5 * (com[1:, 2] + com[:-1, 2])
     assert p.com_work_j_per_kg_m == pytest.approx(np.clip(np.diff(e), 0, None).sum()
                                                   / p.distance_m)
     assert 0.01 < p.com_work_j_per_kg_m < 100

@@ -64,6 +64,10 @@ def test_ik_targets_need_a_gait_ik_legs_walk_and_the_straight_track(tiny_job):
         load_job(tiny_job(*base, "gait.duty_factor=0.6"))
     with pytest.raises(MukadeError, match='physics.targets: "ik" on the arc course'):
         load_job(tiny_job(*base, 'path.kind="arc"', "path.radius=20"))
+    # and a scaled body needs flat ground (the height field's cells are the thesis' body's)
+    with pytest.raises(MukadeError, match='physics.scaling: "similar" off flat ground'):
+        load_job(tiny_job("gait.legs=physics", 'physics.scaling="similar"',
+                          'ground.kind="slope"', "ground.angle_deg=5"))
 
 
 @pytest.mark.parametrize("name, verification", [("physics", "verification1"),
