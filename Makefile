@@ -46,8 +46,9 @@ viewer: $(VIEWER)
 CHROMIUM := /usr/bin/chromium
 $(CHROMIUM):
 	@if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
-		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq \
-			--no-install-recommends chromium >/dev/null; \
+		(apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq \
+			--no-install-recommends chromium >/dev/null) \
+		|| echo "apt-get could not install chromium: the run page's browser test is skipped"; \
 	else echo "no $(CHROMIUM) (apt-get as root installs it): the run page's browser test is skipped"; fi
 
 # the main job: the thesis' verification 1 (table 4.1, figures 4.1 and 4.2) into output/

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import fk, kinematic, physics, stability, steer
-from .model import GaitSettings, ModelSpec
+from .model import MATCH_LEGS, GaitSettings, ModelSpec
 
 #: fill(out, holds, models, members, times): simulate ``models[i]`` for ``i`` in ``members``
 #: and write their rows of the stacked arrays ``out`` and their foothold tables ``holds[i]``
@@ -139,10 +139,29 @@ def _put_rows(out: dict, holds: list, i: int, w: int, m, footholds) -> None:
     out["foothold_id"][i, :, :w], holds[i] = footholds
 
 
+def _own_body_wave(gait: GaitSettings, words: str) -> str | None:
+    """A controller whose body wave is its legs' cannot take ``gait.body_waves``."""
+    if gait.body_waves == MATCH_LEGS:
+        return None
+    return (f"body_waves {gait.body_waves:g} with {words}; expected \"{MATCH_LEGS}\", or "
+            'legs = "physics"')
+
+
+def _fk_gait(gait: GaitSettings) -> str | None:
+    """FK legs: the feet carry the body on one phase lag, the legs' and the body's."""
+    return _own_body_wave(gait, "FK legs, whose feet carry the body on one phase lag for "
+                                "the legs and the body")
+
+
 def _ik_gait(gait: GaitSettings) -> str | None:
     """IK legs: the head pivots on one stance foot at a time (eq. 3.6) and the followers step
     in its footholds, so the strides are equal, the wave runs head to tail, and each foot is
-    down half the cycle."""
+    down half the cycle; and the followers take the head's heading where they reach its
+    path, so the body wave is the path's."""
+    own = _own_body_wave(gait, "IK legs, whose followers take the head's heading where they "
+                               "reach its path (the body wave is the path's)")
+    if own is not None:
+        return own
     if gait.right_stride != 1.0:
         return (f"right_stride {gait.right_stride:g} with IK legs, whose feet stand on the "
                 "head's footholds; expected 1, or legs = \"fk\"")
@@ -184,7 +203,8 @@ CONTROLLERS: dict[str, Controller] = {c.name: c for c in (
     Controller("ik", "IK", "IK legs", ("ik",), _fill_ik, solves_ik=True,
                tie_relative=0.002, gait_problem=_ik_gait),
     Controller("fk", "FK", "FK legs", ("fk",), _fill_fk, prescribed=True, chain=True,
-               paired_with="ik", dashed=True, tie_relative=0.002, course_problem=_fk_course),
+               paired_with="ik", dashed=True, tie_relative=0.002, gait_problem=_fk_gait,
+               course_problem=_fk_course),
     Controller("physics", "physics", "physics legs", ("physics",), _fill_physics,
                arrays={"foot_force": ("M", "F", "N", 2), "joint_target": ("M", "F", "N", 2, 3),
                        "body_target": ("M", "F", "N"), "body_orientation": ("M", "F", "N", 4),

@@ -88,6 +88,8 @@ FRICTIONS = ("dry", "viscous")
 BALANCES = ("force", "force_torque")
 #: ``GaitSettings.leg_waves`` that takes the FK lag from the IK controller's head path
 MATCH_IK = "match_ik"
+#: ``GaitSettings.body_waves`` that keeps the body's wave on the legs' (the thesis' gait)
+MATCH_LEGS = "match_legs"
 #: which way the leg wave travels: head to tail (the centipede's, the thesis') or tail to head
 #: (the millipede's)
 WAVE_DIRECTIONS = ("retrograde", "direct")
@@ -124,6 +126,12 @@ class GaitSettings:
         "head), which set the phase lag between neighbouring segments; `match_ik`: the lag the "
         "IK controller's followers have on average for this mix (the tables give the number it "
         "came to)")
+    body_waves: float | str = setting(
+        MATCH_LEGS, "", "`physics` only: body waves along the body, the heading's wave apart "
+        "from the legs' (it travels as the leg wave does), which set the body's phase lag "
+        "between neighbouring segments; `match_legs`: the legs' lag, the thesis' gait, whose "
+        "body wave is its leg wave (Chong et al.'s centipedes: 1.6 body waves and 2 leg "
+        "waves)")
     friction: str = setting(
         "dry", "", "`fk` only: friction where a stance foot slips; `dry` (Coulomb): the body "
         "moves where the least sliding is needed; `viscous`: at the mean of what its legs push "

@@ -39,7 +39,7 @@ from .energetics import EFFORT_ARRAYS, LEDGER_ARRAYS, Books, Effort, EffortMeter
 from .fk import duty_legs, prescribed_legs, segment_lag
 from .gait import LEFT, RIGHT, body_phase_value, strides
 from .mjcf import SIDE_NAMES, Field, Geometry, model_xml, start_pose, viewable
-from .model import BODIES, ModelSpec, PhysicsSettings
+from .model import BODIES, MATCH_LEGS, ModelSpec, PhysicsSettings
 from .posture import posture
 from .similarity import effective, scales
 from .steer import CHUNK, BodySteering
@@ -101,8 +101,21 @@ def targets(spec: ModelSpec, t: np.ndarray, steering: np.ndarray | None = None
     else:
         angles = duty_legs(theta, alpha, right_stride, pose.stance, pose.lift,
                            spec.gait.duty_factor)[0]
+    if spec.gait.body_waves != MATCH_LEGS:           # the body's wave apart from the legs'
+        theta = law.theta(t)[:, None] - np.arange(d.segments) * body_lag(spec)
+        P = np.sin(theta)
     phi = law.phi1 * body_phase_value(theta, P, law.body_phase)         # eq. 3.5
     return angles, phi[:, 1:] - phi[:, :-1]
+
+
+def body_lag(spec: ModelSpec) -> float:
+    """The body's phase lag between neighbouring segments, radians: ``gait.body_waves`` waves
+    along the body, travelling as the leg wave does (:func:`mukade.sim.fk.segment_lag`), or
+    the legs' own lag (``match_legs``)."""
+    if spec.gait.body_waves == MATCH_LEGS:
+        return segment_lag(spec)
+    way = -1.0 if spec.gait.wave_direction == "direct" else 1.0
+    return way * 2.0 * math.pi * float(spec.gait.body_waves) / spec.dims.segments
 
 
 def ik_targets(spec: ModelSpec, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

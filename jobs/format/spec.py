@@ -23,6 +23,7 @@ from mukade.sim.model import (
     DUTY_FACTORS,
     FRICTIONS,
     MATCH_IK,
+    MATCH_LEGS,
     MIN_FRICTION,
     SCALINGS,
     TARGETS,
@@ -134,6 +135,8 @@ class Gait:
     body_phase: float = num(**_sim(GaitSettings, "body_phase"), lo=-2 * math.pi, hi=2 * math.pi)
     leg_waves: float | str = num_or(**_sim(GaitSettings, "leg_waves"), words=(MATCH_IK,), lo=-50,
                                     hi=50)
+    body_waves: float | str = num_or(**_sim(GaitSettings, "body_waves"), words=(MATCH_LEGS,),
+                                     lo=-50, hi=50)
     friction: str = choice(**_sim(GaitSettings, "friction", unit=None), options=FRICTIONS)
     balance: str = choice(**_sim(GaitSettings, "balance", unit=None), options=BALANCES)
     right_stride: float = num(**_sim(GaitSettings, "right_stride"), lo=0, hi=1, lo_open=True)

@@ -53,6 +53,20 @@ def test_a_friction_the_pyramidal_cone_cannot_hold_is_refused(tiny_job, tmp_path
                  "--out", str(out), "-q"]) == 0
 
 
+def test_body_waves_of_their_own_are_for_physics_legs_only(tiny_job):
+    """gait.body_waves sets the body's wave apart from the legs': physics legs take it (their
+    yaw servos' targets), IK and FK legs, whose body wave is their legs', refuse it in one
+    line, and so do physics legs with the IK controller's targets."""
+    job = load_job(tiny_job("gait.legs=physics", "gait.leg_waves=2", "gait.body_waves=1.6"))
+    assert job.model_specs()[0].gait.body_waves == 1.6
+    for legs, words in (("ik", "with IK legs, whose followers"),
+                        ("fk", "with FK legs, whose feet carry the body")):
+        with pytest.raises(MukadeError, match=f"gait.body_waves: body_waves 1.6 {words}"):
+            load_job(tiny_job(f"gait.legs={legs}", "gait.body_waves=1.6"))
+    with pytest.raises(MukadeError, match='physics.targets: "ik", .* but body_waves 1.6'):
+        load_job(tiny_job("gait.legs=physics", "gait.body_waves=1.6", 'physics.targets="ik"'))
+
+
 def test_ik_targets_need_a_gait_ik_legs_walk_and_the_straight_track(tiny_job):
     """physics.targets = "ik" takes the IK controller's angles, so it needs what IK legs need
     (one line naming the setting and what to do), and the straight track (the physics legs

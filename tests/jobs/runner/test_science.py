@@ -51,6 +51,28 @@ def test_the_animal_scale_goes_as_far_per_cycle_at_the_animals_froude_number():
         assert 8.5 < s.body_aspect < 9.5                   # about 9 cm by 1 cm
 
 
+def test_chong_et_als_gait_on_physics_legs_keeps_its_speeds():
+    """Regression (values within tolerances): jobs/science/chong_gait.toml's lanes without
+    undulation, with the best-timed (body_phase 0) and the worst-timed (-3 pi / 4), 2.5 s
+    (three cycles) each at the animal's size: 0.255, 0.309 and 0.186 body lengths a cycle
+    (docs/physics.md's 10 s figures are 0.256, 0.310, 0.179; Chong et al.'s animal 0.25,
+    0.40, 0.10), the best's body wave 2.87 rad ahead of the legs' stance in mukade's
+    convention, with 2 leg waves and 1.6 body waves measured. Tolerance 0.01 body lengths and
+    0.1 rad: about three times what another machine's rounding moves a contact-rich run."""
+    pytest.importorskip("mujoco")
+    from mukade.sim.simulate import sample_times, simulate
+    job = load_job(resolve_job_path("science/chong_gait"))
+    specs = {s.label: s for s in job.model_specs()}
+    traj = simulate([specs["no"], specs["p0"], specs["p-3"]], sample_times(2.5, 30), 30)
+    no, best, worst = run_metrics(traj).models
+    assert no.body_lengths_per_cycle == pytest.approx(0.255, abs=0.01)
+    assert best.body_lengths_per_cycle == pytest.approx(0.309, abs=0.01)
+    assert worst.body_lengths_per_cycle == pytest.approx(0.186, abs=0.01)
+    assert best.body_leg_offset_rad == pytest.approx(2.87, abs=0.1)
+    assert best.leg_waves == pytest.approx(2.0, abs=0.05)
+    assert best.body_waves == pytest.approx(1.6, abs=0.08)
+
+
 def test_a_sweep_of_one_walk_draws_its_line_and_no_heatmap(tmp_path):
     out = tmp_path / "line"
     assert main(["simulate", "paper/sweep", "--out", str(out), "-q", "--set", "job.duration=2",
