@@ -121,11 +121,19 @@ def wave_metrics(traj: Trajectory, m: int) -> dict:
 COM_WORK_ANIMALS = 0.9
 
 
+def model_value(traj: Trajectory, name: str, m: int, missing: float = math.nan) -> float:
+    """Model ``m``'s entry of the trajectory's (M,) array ``name``, or ``missing`` where the
+    file has no such array (an earlier mukade's, or no model of its controller) or the model
+    none (NaN: another controller's row)."""
+    a = getattr(traj, name)
+    value = float(a[m]) if a is not None else math.nan
+    return missing if math.isnan(value) else value
+
+
 def gravity(traj: Trajectory, m: int) -> float:
     """The gravity model ``m`` walked under: its physics' (``physics.gravity``), or the
     standard 9.80665 m/s^2 for a kinematic model (and a trajectory of an earlier mukade)."""
-    g = traj.gravity
-    return float(g[m]) if g is not None and np.isfinite(g[m]) else GRAVITY
+    return model_value(traj, "gravity", m, GRAVITY)
 
 
 def physics_metrics(traj: Trajectory, m: int, distance: float) -> dict[str, float]:
@@ -194,14 +202,11 @@ def effort_metrics(traj: Trajectory, m: int) -> dict[str, float]:
     no limit); leg_torque_peak_nm, the largest torque of a leg servo; body_torque_rms_nm and
     body_torque_peak_nm, of the body's yaw servos (NaN: none). NaN for a trajectory of an
     earlier mukade, which did not keep them."""
-    def value(name: str) -> float:
-        a = getattr(traj, name)
-        return float(a[m]) if a is not None else math.nan
-    return {"leg_saturation": value("leg_saturation"),
-            "body_saturation": value("body_saturation"),
-            "leg_torque_peak_nm": value("leg_torque_peak"),
-            "body_torque_rms_nm": value("body_torque_rms"),
-            "body_torque_peak_nm": value("body_torque_peak")}
+    return {"leg_saturation": model_value(traj, "leg_saturation", m),
+            "body_saturation": model_value(traj, "body_saturation", m),
+            "leg_torque_peak_nm": model_value(traj, "leg_torque_peak", m),
+            "body_torque_rms_nm": model_value(traj, "body_torque_rms", m),
+            "body_torque_peak_nm": model_value(traj, "body_torque_peak", m)}
 
 
 def energy_metrics(traj: Trajectory, m: int, weight: float, distance: float
@@ -212,9 +217,9 @@ def energy_metrics(traj: Trajectory, m: int, weight: float, distance: float
     mukade, which kept the positive work only."""
     def per(work) -> float:
         return float(work) / (weight * distance) if distance > 0 else math.nan
-    ledger = {k: float(getattr(traj, k)[m]) if getattr(traj, k) is not None else math.nan
-              for k in ("negative_work", "damper_work", "friction_work", "contact_work",
-                        "limit_work", "energy_change")}
+    ledger = {k: model_value(traj, k, m) for k in ("negative_work", "damper_work",
+                                                     "friction_work", "contact_work",
+                                                     "limit_work", "energy_change")}
     positive = float(traj.positive_work[m])
     spent = positive + sum(v for k, v in ledger.items() if k != "energy_change")
     return {"cost_of_transport": per(positive),

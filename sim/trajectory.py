@@ -23,13 +23,12 @@ SCHEMA_VERSION = 1
 #: (8e6 segment-samples, about 190 bytes each in the file) writes 1.5 GB
 MAX_BYTES = 2 << 30
 
-#: arrays a trajectory may lack: ``legs`` (a file of an earlier mukade), those only physics
-#: legs have (a run without any), and the world's (a run on the straight, flat track)
-OPTIONAL = ("legs", "foot_force", "joint_target", "body_target", "body_orientation",
-            "com_position", "mass", "gravity", "positive_work", "negative_work", "damper_work",
-            "friction_work", "contact_work", "limit_work", "energy_change", "leg_saturation",
-            "body_saturation", "leg_torque_peak", "body_torque_rms", "body_torque_peak",
-            "world", "ground_grid")
+#: the arrays that only some controllers fill, by name with their axes (each controller's
+#: ``arrays``, in the registry's order: physics legs' forces, targets, orientations, ledger)
+CONTROLLER_ARRAYS = {name: axes for c in CONTROLLERS.values() for name, axes in c.arrays.items()}
+#: arrays a trajectory may lack: ``legs`` (a file of an earlier mukade), those only some
+#: controllers fill (a run without any), and the world's (a run on the straight, flat track)
+OPTIONAL = ("legs", *CONTROLLER_ARRAYS, "world", "ground_grid")
 #: per-model dimensions stored beside the arrays (each an (M,) array of that name)
 DIMENSION_KEYS = ("segments", "segment_spacing", "segment_length", "segment_width", "hip_offset",
                   "leg_reach", "body_height", "coxa_length", "femur_length", "tibia_length")
@@ -254,14 +253,9 @@ _LAYOUT = [("time", "f", "F"), ("walk", "fi", "M"), ("undulation", "fi", "M"),
            ("foot_stance", "b", "MFN2"), ("foothold_id", "iu", "MFN2"),
            ("footholds", "f", "MK3"), ("joint_angles", "f", "MFN23"),
            ("ik_residual", "f", "MFN2")] + [(k, "fiu", "M") for k in DIMENSION_KEYS]
-#: the arrays of physics legs (and every model's orientation), where a trajectory has them
-_PHYSICS_LAYOUT = [("foot_force", "f", "MFN2"), ("joint_target", "f", "MFN23"),
-                   ("body_target", "f", "MFN"), ("body_orientation", "f", "MFN4"),
-                   ("com_position", "f", "MF3"), ("mass", "f", "M"), ("gravity", "f", "M")] + [
-    (name, "f", "M") for name in ("positive_work", "negative_work", "damper_work",
-                                  "friction_work", "contact_work", "limit_work",
-                                  "energy_change", "leg_saturation", "body_saturation",
-                                  "leg_torque_peak", "body_torque_rms", "body_torque_peak")]
+#: the controllers' own arrays, where a trajectory has them (every model's orientation too)
+_CONTROLLER_LAYOUT = [(name, "f", "".join(map(str, axes)))
+                      for name, axes in CONTROLLER_ARRAYS.items()]
 #: arrays that must be finite within each model's own segments (padding is NaN)
 _FINITE = ("body_position", "body_forward", "phase", "foot_position", "joint_angles")
 
@@ -300,7 +294,7 @@ def _damage(arrays: dict) -> str | None:
         for name in _FINITE:
             if not np.isfinite(arrays[name][m, :, :n]).all():
                 return f"{name} of model {m} holds NaN or infinity within its {n} segments"
-    problem = _layout_damage(arrays, _PHYSICS_LAYOUT, size, optional=True)
+    problem = _layout_damage(arrays, _CONTROLLER_LAYOUT, size, optional=True)
     if problem:
         return problem
     world = arrays.get("world")
