@@ -37,10 +37,12 @@ from mukade.names import (
     VIDEO,
 )
 
+from .trackers import DLC_FILES
+
 #: the 3-D viewer, three.js and report/web/viewer.mjs in one script (``make viewer``)
 VIEWER = Path(__file__).resolve().parent.parent / ".tools" / "web" / "viewer.js"
 #: a file whose bytes name the run's folder (DeepLabCut's config: its project_path)
-PLACED = "dlc/config.yaml"
+PLACED = f"dlc/{DLC_FILES[0]}"
 #: an animation up to this size is embedded in the page (a longer run's is linked only)
 EMBED_BYTES = 48 << 20
 #: the metrics a run's page tables, with their headings (metrics.json has them all)

@@ -27,7 +27,8 @@ def mukade(*args, env=None, cwd=None, timeout=300) -> subprocess.CompletedProces
 def placeless(name: str, data: bytes) -> bytes:
     """A run's file as two runs in different folders share it: all of it, but a DeepLabCut
     config's ``project_path`` (the project's own folder, as DeepLabCut keeps it)."""
-    if not name.endswith("dlc/config.yaml"):
+    from mukade.report.page import PLACED
+    if not name.endswith(PLACED):
         return data
     return b"".join(line for line in data.splitlines(True)
                     if not line.startswith(b"project_path:"))
